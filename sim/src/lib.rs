@@ -1,0 +1,1 @@
+//! The simulator stage: builds a Waymax-style state from a [`womd::Scenario`], steps it, and computes metrics.
