@@ -1,7 +1,31 @@
 //! WOMD input/output: the first stage of the pipeline. Reads TFRecord shards of
 //! Scenario protos or tf.Examples into the columnar [`Scenario`], and writes
 //! Scenario shards (for the synthetic corpus). Needs no TensorFlow, protoc or Python.
+//!
+//! - [`tfrecord`]: framing with CRC checks, streaming reader, writer.
+//! - [`shards`]: file / directory / glob / `name@N` expansion.
+//! - [`proto`]: the Scenario and tf.Example messages (hand-written prost).
+//! - [`decode`]: payload bytes → [`Scenario`].
+//! - [`write`](mod@write): [`Scenario`] → proto bytes → TFRecord.
+//! - [`reader`]: [`read_scenarios`] over many files, with skip-corrupt reports.
+//! - [`summary`]: what `inspect` prints.
 
+pub mod decode;
+pub mod error;
+pub mod proto;
+pub mod reader;
 pub mod scenario;
+pub mod shards;
+pub mod summary;
+pub mod tfrecord;
+mod wire;
+pub mod write;
 
+pub use decode::{decode_record, PayloadChoice};
+pub use error::{Result, WomdError};
+pub use reader::{read_scenarios, FileReport, ReadOptions, ScenarioReader};
 pub use scenario::*;
+pub use shards::expand_paths;
+pub use summary::{summarize_file, summarize_files, FileSummary, ScenarioSummary};
+pub use tfrecord::{ReadMode, Record, RecordLocation, TfRecordReader, TfRecordWriter};
+pub use write::{encode_scenario, write_scenarios};

@@ -185,11 +185,17 @@ pub struct Lane {
 pub enum FeatureKind {
     Lane(Lane),
     /// RoadLine type enum (0 UNKNOWN … 8 PASSING_DOUBLE_YELLOW).
-    RoadLine { line_type: i32 },
+    RoadLine {
+        line_type: i32,
+    },
     /// RoadEdge type enum (0 UNKNOWN, 1 BOUNDARY, 2 MEDIAN); drivable area on the left.
-    RoadEdge { edge_type: i32 },
+    RoadEdge {
+        edge_type: i32,
+    },
     /// Lanes controlled by the sign; the sign position is the feature's single point.
-    StopSign { lanes: Vec<i64> },
+    StopSign {
+        lanes: Vec<i64>,
+    },
     Crosswalk,
     SpeedBump,
     Driveway,
@@ -263,7 +269,11 @@ impl Signals {
     /// Largest number of valid signals at any one step.
     pub fn max_valid_per_step(&self) -> usize {
         (0..self.num_steps)
-            .map(|t| (0..self.num_signals()).filter(|&s| self.valid[self.idx(s, t)]).count())
+            .map(|t| {
+                (0..self.num_signals())
+                    .filter(|&s| self.valid[self.idx(s, t)])
+                    .count()
+            })
             .max()
             .unwrap_or(0)
     }
@@ -296,7 +306,9 @@ impl Scenario {
         object == self.sdc_index
     }
     pub fn is_track_to_predict(&self, object: usize) -> bool {
-        self.tracks_to_predict.iter().any(|r| r.track_index == object)
+        self.tracks_to_predict
+            .iter()
+            .any(|r| r.track_index == object)
     }
     pub fn is_object_of_interest(&self, object: usize) -> bool {
         self.objects_of_interest.contains(&self.objects.id[object])

@@ -1,0 +1,308 @@
+//! Closed-loop evaluation: the SDC is driven for 80 steps from t = 10 on each scenario,
+//! the other objects on log replay (default) or IDM, and both metric protocols are
+//! computed on every episode. No episode is dropped: one that cannot be set up, or
+//! whose policy fails, is recorded with the reason.
+
+use std::collections::HashSet;
+use std::sync::Arc;
+
+use features::SceneContext;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use sim::agents::{BatchPolicy, IdmParams, SimAgents};
+use sim::convert::{scene_from_scenario, ConvertOptions};
+use sim::env::{EPISODE_STEPS, INIT_STEPS};
+use sim::metrics::MetricSet;
+use sim::rollout::{rollout_batch, RolloutConfig};
+use sim::state::{Scene, Trajectory};
+use womd::Scenario;
+
+use crate::error::{EvalError, Result};
+use crate::map::MapInfo;
+use crate::metrics::{self, EpisodeView, Metric, MetricValues, Protocol, ProtocolResult};
+use crate::policy::{reference_policy, Failure, ObservationAdapter, SdcDriver};
+
+/// Steps a scenario must have: 10 history steps, the current step and 80 future steps.
+pub const SCENARIO_STEPS: usize = INIT_STEPS + EPISODE_STEPS;
+
+/// How the objects other than the SDC move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SimAgentsChoice {
+    /// Every other object replays its log (the study's protocol).
+    #[default]
+    LogReplay,
+    /// Other objects follow their logged path at the IDM speed (Waymax's defaults).
+    Idm,
+}
+
+impl SimAgentsChoice {
+    fn to_sim(self) -> SimAgents {
+        match self {
+            Self::LogReplay => SimAgents::LogReplay,
+            Self::Idm => SimAgents::Idm(IdmParams::default()),
+        }
+    }
+}
+
+/// What an evaluation runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalConfig {
+    pub sim_agents: SimAgentsChoice,
+    /// The agent's training seed: a label copied into every record (0 for references).
+    pub seed: u64,
+    /// Episodes stepped together (one policy call per step serves them all); bounds memory.
+    pub batch_size: usize,
+    /// Scenario ids whose whole rollout is kept (for rollout logs and filmstrips).
+    pub keep_rollouts: Vec<String>,
+    /// Object / roadgraph / signal padding, Waymax's defaults.
+    pub convert: ConvertOptions,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        Self {
+            sim_agents: SimAgentsChoice::LogReplay,
+            seed: 0,
+            batch_size: 64,
+            keep_rollouts: Vec::new(),
+            convert: ConvertOptions::default(),
+        }
+    }
+}
+
+/// One episode under one protocol: the row of the per-episode CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeRecord {
+    pub scenario_id: String,
+    pub agent: String,
+    pub seed: u64,
+    pub protocol: Protocol,
+    /// The nine metrics; flags 0/1. A failed episode has success 0; one that failed
+    /// before simulating has every other metric undefined.
+    pub values: MetricValues,
+    pub failure: Option<Failure>,
+}
+
+impl EpisodeRecord {
+    /// The value of `m`.
+    pub fn value(&self, m: Metric) -> Option<f64> {
+        self.values[m.index()]
+    }
+    /// Whether the episode counts as a success (never when it failed).
+    pub fn is_success(&self) -> bool {
+        self.failure.is_none() && self.value(Metric::SuccessRate) == Some(1.0)
+    }
+}
+
+/// A kept rollout: everything the rollout logs and filmstrips draw.
+#[derive(Debug, Clone)]
+pub struct Rollout {
+    pub scenario_id: String,
+    pub agent: String,
+    pub seed: u64,
+    pub scene: Arc<Scene>,
+    /// The simulated trajectory `[N, 91]`.
+    pub sim: Trajectory,
+    pub map: Arc<MapInfo>,
+    pub waymax: ProtocolResult,
+    pub study: ProtocolResult,
+    pub failure: Option<Failure>,
+}
+
+/// The result of [`evaluate`].
+#[derive(Debug, Clone, Default)]
+pub struct EvalOutput {
+    /// Two records per scenario (waymax, then study), in input order.
+    pub records: Vec<EpisodeRecord>,
+    /// The rollouts of [`EvalConfig::keep_rollouts`], in input order.
+    pub rollouts: Vec<Rollout>,
+}
+
+impl EvalOutput {
+    /// Number of failed episodes (each episode counted once).
+    pub fn failures(&self) -> usize {
+        self.records
+            .iter()
+            .filter(|r| r.protocol == Protocol::Waymax && r.failure.is_some())
+            .count()
+    }
+}
+
+struct Prepared {
+    scene: Arc<Scene>,
+    map: Arc<MapInfo>,
+    ctx: Option<Arc<SceneContext>>,
+}
+
+fn prepare(
+    s: &Scenario,
+    need_ctx: bool,
+    convert: &ConvertOptions,
+) -> std::result::Result<Prepared, String> {
+    if s.num_steps() != SCENARIO_STEPS {
+        return Err(format!(
+            "scenario has {} steps, evaluation needs {SCENARIO_STEPS}",
+            s.num_steps()
+        ));
+    }
+    let scene = scene_from_scenario(s, convert).map_err(|e| format!("simulator state: {e}"))?;
+    let ctx = if need_ctx {
+        Some(Arc::new(
+            SceneContext::new(s).map_err(|e| format!("scene context: {e}"))?,
+        ))
+    } else {
+        None
+    };
+    Ok(Prepared {
+        scene: Arc::new(scene),
+        map: Arc::new(MapInfo::new(s)),
+        ctx,
+    })
+}
+
+/// Runs one closed-loop episode per scenario with `driver` on the SDC and returns both
+/// protocols' records for each (see the module docs). Errors are reserved for a batch
+/// that cannot be stepped at all; per-episode problems become [`Failure`]s.
+pub fn evaluate(
+    scenarios: &[Scenario],
+    mut driver: SdcDriver,
+    cfg: &EvalConfig,
+) -> Result<EvalOutput> {
+    if cfg.batch_size == 0 {
+        return Err(EvalError::Input("batch_size must be at least 1".into()));
+    }
+    let agent = driver.name();
+    let keep: HashSet<&str> = cfg.keep_rollouts.iter().map(String::as_str).collect();
+    let rollout_cfg = RolloutConfig {
+        num_steps: EPISODE_STEPS,
+        sim_agents: cfg.sim_agents.to_sim(),
+        metrics: MetricSet::NONE,
+    };
+    let need_ctx = matches!(driver, SdcDriver::Policy(_));
+    let mut out = EvalOutput::default();
+    for chunk in scenarios.chunks(cfg.batch_size) {
+        let prepared: Vec<std::result::Result<Prepared, String>> = chunk
+            .par_iter()
+            .map(|s| prepare(s, need_ctx, &cfg.convert))
+            .collect();
+        let live: Vec<usize> = (0..chunk.len()).filter(|&i| prepared[i].is_ok()).collect();
+        let scenes: Vec<Arc<Scene>> = prepared
+            .iter()
+            .filter_map(|p| p.as_ref().ok().map(|p| Arc::clone(&p.scene)))
+            .collect();
+        let (episodes, failures) = if scenes.is_empty() {
+            (Vec::new(), Vec::new())
+        } else {
+            match &mut driver {
+                SdcDriver::Policy(p) => {
+                    let ctxs = prepared
+                        .iter()
+                        .filter_map(|p| p.as_ref().ok().and_then(|p| p.ctx.clone()))
+                        .collect();
+                    let mut adapter = ObservationAdapter::new(&mut **p, ctxs);
+                    let eps = rollout_batch(&scenes, &mut adapter, &rollout_cfg)?;
+                    (eps, adapter.failures)
+                }
+                other => {
+                    let mut policy: Box<dyn BatchPolicy + Send> = reference_policy(other)
+                        .ok_or_else(|| EvalError::Input("no reference policy".into()))?;
+                    let eps = rollout_batch(&scenes, policy.as_mut(), &rollout_cfg)?;
+                    let n = eps.len();
+                    (eps, vec![None; n])
+                }
+            }
+        };
+        // Per episode of the chunk: (records, kept rollout).
+        let scored: Vec<(Vec<EpisodeRecord>, Option<Rollout>)> = (0..chunk.len())
+            .into_par_iter()
+            .map(|i| {
+                let id = chunk[i].id.clone();
+                match &prepared[i] {
+                    Err(reason) => {
+                        let failure = Failure {
+                            step: None,
+                            reason: reason.clone(),
+                        };
+                        let recs = Protocol::ALL
+                            .iter()
+                            .map(|&protocol| {
+                                let mut values: MetricValues = [None; 9];
+                                values[Metric::SuccessRate.index()] = Some(0.0);
+                                EpisodeRecord {
+                                    scenario_id: id.clone(),
+                                    agent: agent.clone(),
+                                    seed: cfg.seed,
+                                    protocol,
+                                    values,
+                                    failure: Some(failure.clone()),
+                                }
+                            })
+                            .collect();
+                        (recs, None)
+                    }
+                    Ok(p) => {
+                        let k = live.iter().position(|&j| j == i).unwrap_or(0);
+                        let ep = &episodes[k];
+                        let failure = failures.get(k).cloned().flatten();
+                        let view = EpisodeView {
+                            scene: &p.scene,
+                            sim: &ep.state.sim,
+                            map: &p.map,
+                        };
+                        let waymax = metrics::waymax::evaluate(&view);
+                        let study = metrics::study::evaluate(&view);
+                        let recs = [(Protocol::Waymax, &waymax), (Protocol::Study, &study)]
+                            .iter()
+                            .map(|(protocol, r)| {
+                                let mut values = r.values;
+                                if failure.is_some() {
+                                    values[Metric::SuccessRate.index()] = Some(0.0);
+                                }
+                                EpisodeRecord {
+                                    scenario_id: id.clone(),
+                                    agent: agent.clone(),
+                                    seed: cfg.seed,
+                                    protocol: *protocol,
+                                    values,
+                                    failure: failure.clone(),
+                                }
+                            })
+                            .collect();
+                        let kept = keep.contains(id.as_str()).then(|| Rollout {
+                            scenario_id: id.clone(),
+                            agent: agent.clone(),
+                            seed: cfg.seed,
+                            scene: Arc::clone(&p.scene),
+                            sim: ep.state.sim.clone(),
+                            map: Arc::clone(&p.map),
+                            waymax: waymax.clone(),
+                            study: study.clone(),
+                            failure: failure.clone(),
+                        });
+                        (recs, kept)
+                    }
+                }
+            })
+            .collect();
+        for (recs, kept) in scored {
+            out.records.extend(recs);
+            out.rollouts.extend(kept);
+        }
+    }
+    Ok(out)
+}
+
+/// The evaluation set: `n` scenario ids drawn without replacement by a seeded shuffle of
+/// the sorted ids (all of them when `n` ≥ their number), returned sorted.
+pub fn sample_ids(ids: &[String], n: usize, seed: u64) -> Vec<String> {
+    let mut sorted: Vec<String> = ids.to_vec();
+    sorted.sort();
+    sorted.dedup();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    sorted.shuffle(&mut rng);
+    sorted.truncate(n);
+    sorted.sort();
+    sorted
+}

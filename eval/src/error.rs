@@ -1,0 +1,48 @@
+//! The evaluation crate's error type.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Everything that can go wrong evaluating, aggregating or writing results. Failures of
+/// single episodes are not errors: they are recorded in the episode's record.
+#[derive(Debug, Error)]
+pub enum EvalError {
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A CSV file (the published table, a results table) that does not parse.
+    #[error("{}: line {line}: {reason}", path.display())]
+    Csv {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
+    /// Writing an MCAP rollout log failed.
+    #[error("{}: mcap: {reason}", path.display())]
+    Mcap { path: PathBuf, reason: String },
+    /// Drawing a figure failed.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+    /// A simulator error outside any single episode (e.g. a batch that cannot step).
+    #[error("simulator: {0}")]
+    Sim(#[from] sim::SimError),
+    /// A caller-supplied input that cannot be used (empty selection, bad index, bad config).
+    #[error("invalid input: {0}")]
+    Input(String),
+    /// A JSON value that could not be serialised.
+    #[error("json: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// Result alias of this crate.
+pub type Result<T> = std::result::Result<T, EvalError>;
+
+/// Wraps an I/O error with its path.
+pub(crate) fn io_err(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> EvalError {
+    let path = path.into();
+    move |source| EvalError::Io { path, source }
+}

@@ -1,0 +1,34 @@
+//! The evaluation stage: closed-loop episodes on held-out scenarios, both metric
+//! protocols, aggregation with confidence intervals, the results table and its
+//! comparison with the published table, rollout logs and figures.
+//!
+//! Inputs: decoded [`womd::Scenario`]s and an SDC driver ([`policy::SdcDriver`]: a
+//! learned [`policy::ObservationPolicy`] or a built-in reference). Outputs:
+//! per-episode records ([`episode::EpisodeRecord`], `episodes.csv`), the aggregated
+//! `table.csv` and `comparison.csv` ([`table`]), MCAP rollout logs ([`mcap_log`]),
+//! PNG filmstrips ([`filmstrip`]) and figures ([`figures`]), and `report.md` ([`report`]).
+//!
+//! Flow: [`episode::evaluate`] → [`aggregate::aggregate`] → [`table::write_table`] /
+//! [`table::compare`] → [`report::write_report`].
+
+pub mod aggregate;
+pub mod episode;
+pub mod error;
+pub mod figures;
+pub mod filmstrip;
+pub mod geom;
+pub mod grid;
+pub mod map;
+pub mod mcap_log;
+pub mod metrics;
+pub mod policy;
+pub mod report;
+pub mod table;
+
+pub use aggregate::{aggregate, AggregateRow, BootstrapConfig, Interval, SeedLabel};
+pub use episode::{
+    evaluate, sample_ids, EpisodeRecord, EvalConfig, EvalOutput, Rollout, SimAgentsChoice,
+};
+pub use error::{EvalError, Result};
+pub use metrics::{Metric, Protocol};
+pub use policy::{ObservationPolicy, PolicyError, SdcDriver};

@@ -1,0 +1,112 @@
+//! The crate's one error type: every variant names the scenario, step, file or key involved.
+
+use std::path::PathBuf;
+
+/// Errors of featurization, the transition store and the samplers.
+#[derive(Debug, thiserror::Error)]
+pub enum FeaturesError {
+    /// The scenario's arrays are inconsistent (lengths, SDC index).
+    #[error("scenario {scenario}: malformed input: {reason}")]
+    MalformedScenario { scenario: String, reason: String },
+
+    /// The ego frame is undefined because the SDC is not valid at this step.
+    #[error("scenario {scenario}: SDC is not valid at step {step}")]
+    SdcInvalid { scenario: String, step: usize },
+
+    /// A step index past the end of the scenario or trajectory.
+    #[error("scenario {scenario}: step {step} out of range (num_steps {num_steps})")]
+    StepOutOfRange {
+        scenario: String,
+        step: usize,
+        num_steps: usize,
+    },
+
+    /// A simulator state that does not line up with the scenario it is featurized against.
+    #[error("scenario {scenario}: simulator state mismatch: {reason}")]
+    SimStateMismatch { scenario: String, reason: String },
+
+    /// Reading or writing a file of the store.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// A JSON sidecar (manifest, shard metadata) that does not parse or serialize.
+    #[error("{}: {source}", path.display())]
+    Json {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+
+    /// A store file whose contents contradict the manifest or the record layout.
+    #[error("{}: corrupt store: {reason}", path.display())]
+    CorruptStore { path: PathBuf, reason: String },
+
+    /// Resuming into a directory built with a different configuration or input.
+    #[error("{}: manifest config hash {found} differs from this run's {expected}; use a fresh output directory", path.display())]
+    ConfigMismatch {
+        path: PathBuf,
+        expected: String,
+        found: String,
+    },
+
+    /// Opening a store whose build has not finished.
+    #[error("{}: store incomplete: {done} of {total} shards finished", path.display())]
+    Incomplete {
+        path: PathBuf,
+        done: usize,
+        total: usize,
+    },
+
+    /// Loading scenarios of an input unit failed.
+    #[error("input unit {unit}: {reason}")]
+    Source { unit: String, reason: String },
+
+    /// The same scenario id appears twice in the store or the input.
+    #[error("duplicate scenario id {scenario} (in {first} and {second})")]
+    DuplicateScenario {
+        scenario: String,
+        first: String,
+        second: String,
+    },
+
+    /// A sampler score missing for a key it must weight.
+    #[error("no score for scenario {scenario} step {step:?}")]
+    MissingScore {
+        scenario: String,
+        step: Option<usize>,
+    },
+
+    /// A score that cannot serve as a sampling weight.
+    #[error("invalid score {value} for scenario {scenario} step {step:?}: {reason}")]
+    InvalidScore {
+        scenario: String,
+        step: Option<usize>,
+        value: f32,
+        reason: &'static str,
+    },
+
+    /// A sampler or batch request that cannot be satisfied.
+    #[error("invalid sampler input: {0}")]
+    InvalidSampler(String),
+
+    /// A scenario index or transition index outside the store.
+    #[error("{what} index {index} out of range ({len})")]
+    IndexOutOfRange {
+        what: &'static str,
+        index: usize,
+        len: usize,
+    },
+}
+
+/// Result alias of this crate.
+pub type Result<T> = std::result::Result<T, FeaturesError>;
+
+/// Wraps an I/O error with its path.
+pub(crate) fn io_err(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> FeaturesError {
+    let path = path.into();
+    move |source| FeaturesError::Io { path, source }
+}

@@ -1,0 +1,300 @@
+//! Opening a finished store: memory-mapped shards, the scenario table and the transition
+//! index keyed by (scenario id, timestep).
+
+use std::collections::HashMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use memmap2::Mmap;
+
+use super::manifest::{read_json, Manifest, ShardMeta, FORMAT_VERSION, MANIFEST_FILE};
+use super::record::{RecordRef, RECORD_BYTES};
+use super::stats::{Normalization, StatSums};
+use crate::error::{io_err, FeaturesError, Result};
+
+/// One scenario of the store.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ScenarioEntry {
+    pub id: String,
+    /// Whether it is a training scenario.
+    pub train: bool,
+    /// Shard holding its records.
+    pub shard: u32,
+    /// Its first record in that shard.
+    pub first_record: u32,
+    /// Step t of each record, ascending.
+    pub steps: Vec<u16>,
+    /// Its transitions in the store's global transition numbering (contiguous).
+    pub transitions: Range<usize>,
+}
+
+/// Where a transition's record lies; its next observation is the following record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TransitionLoc {
+    pub shard: u32,
+    pub record: u32,
+}
+
+/// A transition's two records: the step t (with action and reward) and step t+1.
+#[derive(Debug, Clone, Copy)]
+pub struct TransitionRef<'a> {
+    pub current: RecordRef<'a>,
+    pub next: RecordRef<'a>,
+}
+
+#[derive(Debug)]
+struct Shard {
+    path: PathBuf,
+    map: Option<Mmap>,
+    num_records: usize,
+}
+
+/// A finished, memory-mapped store.
+#[derive(Debug)]
+pub struct Dataset {
+    dir: PathBuf,
+    shards: Vec<Shard>,
+    scenarios: Vec<ScenarioEntry>,
+    by_id: HashMap<String, usize>,
+    transitions: Vec<TransitionLoc>,
+    /// Step t of each transition (parallel to `transitions`).
+    transition_steps: Vec<u16>,
+    stats: StatSums,
+}
+
+fn corrupt(path: &Path, reason: String) -> FeaturesError {
+    FeaturesError::CorruptStore {
+        path: path.to_path_buf(),
+        reason,
+    }
+}
+
+impl Dataset {
+    /// Opens the store in `dir`; errors if its build is incomplete or its files disagree with the manifest.
+    pub fn open(dir: &Path) -> Result<Self> {
+        let manifest_path = dir.join(MANIFEST_FILE);
+        let manifest: Manifest = read_json(&manifest_path)?;
+        if manifest.format_version != FORMAT_VERSION || manifest.record_bytes != RECORD_BYTES {
+            return Err(corrupt(
+                &manifest_path,
+                format!(
+                    "format {} with {}-byte records; this build reads format {FORMAT_VERSION} with {RECORD_BYTES}",
+                    manifest.format_version, manifest.record_bytes
+                ),
+            ));
+        }
+        if manifest.shards.len() != manifest.units.len() {
+            return Err(FeaturesError::Incomplete {
+                path: manifest_path,
+                done: manifest.shards.len(),
+                total: manifest.units.len(),
+            });
+        }
+        let mut ds = Dataset {
+            dir: dir.to_path_buf(),
+            shards: Vec::new(),
+            scenarios: Vec::new(),
+            by_id: HashMap::new(),
+            transitions: Vec::new(),
+            transition_steps: Vec::new(),
+            stats: StatSums::default(),
+        };
+        for (k, entry) in manifest.shards.iter().enumerate() {
+            if entry.index != k {
+                return Err(corrupt(
+                    &manifest_path,
+                    format!("shard {k} listed with index {}", entry.index),
+                ));
+            }
+            let path = dir.join(&entry.records_file);
+            let file = std::fs::File::open(&path).map_err(io_err(&path))?;
+            let len = file.metadata().map_err(io_err(&path))?.len();
+            if len != entry.num_records * RECORD_BYTES as u64 {
+                return Err(corrupt(
+                    &path,
+                    format!("{len} bytes for {} records", entry.num_records),
+                ));
+            }
+            // SAFETY: the store's files are written once under temporary names and renamed into
+            // place when complete; nothing in this crate writes them afterwards. The map is
+            // read-only, and a user truncating the files while the store is open is outside
+            // what the store supports (documented in docs/features.md).
+            let map = if len > 0 {
+                Some(unsafe { Mmap::map(&file) }.map_err(io_err(&path))?)
+            } else {
+                None
+            };
+            let meta_path = dir.join(&entry.meta_file);
+            let meta: ShardMeta = read_json(&meta_path)?;
+            let stats_path = dir.join(&entry.stats_file);
+            let stats_bytes = std::fs::read(&stats_path).map_err(io_err(&stats_path))?;
+            ds.stats
+                .merge(&StatSums::from_bytes(&stats_bytes, &stats_path)?);
+            let mut expect_first = 0u64;
+            for sc in meta.scenarios {
+                if sc.first_record != expect_first {
+                    return Err(corrupt(
+                        &meta_path,
+                        format!("scenario {} starts at record {}", sc.id, sc.first_record),
+                    ));
+                }
+                expect_first += sc.steps.len() as u64;
+                let begin = ds.transitions.len();
+                for (j, w) in sc.steps.windows(2).enumerate() {
+                    if w[1] <= w[0] {
+                        return Err(corrupt(
+                            &meta_path,
+                            format!("scenario {} steps not ascending", sc.id),
+                        ));
+                    }
+                    if w[1] == w[0] + 1 {
+                        ds.transitions.push(TransitionLoc {
+                            shard: k as u32,
+                            record: (sc.first_record + j as u64) as u32,
+                        });
+                        ds.transition_steps.push(w[0]);
+                    }
+                }
+                let idx = ds.scenarios.len();
+                if let Some(&prev) = ds.by_id.get(&sc.id) {
+                    let first = manifest.shards[ds.scenarios[prev].shard as usize]
+                        .unit
+                        .clone();
+                    return Err(FeaturesError::DuplicateScenario {
+                        scenario: sc.id,
+                        first,
+                        second: entry.unit.clone(),
+                    });
+                }
+                ds.by_id.insert(sc.id.clone(), idx);
+                ds.scenarios.push(ScenarioEntry {
+                    id: sc.id,
+                    train: sc.train,
+                    shard: k as u32,
+                    first_record: sc.first_record as u32,
+                    steps: sc.steps,
+                    transitions: begin..ds.transitions.len(),
+                });
+            }
+            if expect_first != entry.num_records {
+                return Err(corrupt(
+                    &meta_path,
+                    format!(
+                        "{expect_first} records listed, {} stored",
+                        entry.num_records
+                    ),
+                ));
+            }
+            ds.shards.push(Shard {
+                path,
+                map,
+                num_records: entry.num_records as usize,
+            });
+        }
+        Ok(ds)
+    }
+
+    /// The store directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+    /// Number of transitions.
+    pub fn num_transitions(&self) -> usize {
+        self.transitions.len()
+    }
+    /// Number of scenarios.
+    pub fn num_scenarios(&self) -> usize {
+        self.scenarios.len()
+    }
+    /// All scenarios, in store order.
+    pub fn scenarios(&self) -> &[ScenarioEntry] {
+        &self.scenarios
+    }
+    /// Indices of the training scenarios.
+    pub fn train_scenarios(&self) -> Vec<usize> {
+        (0..self.scenarios.len())
+            .filter(|&s| self.scenarios[s].train)
+            .collect()
+    }
+    /// Index of the scenario with this id.
+    pub fn scenario_index(&self, id: &str) -> Option<usize> {
+        self.by_id.get(id).copied()
+    }
+    /// Global index of the transition (scenario id, t) → t+1.
+    pub fn transition_index(&self, id: &str, t: usize) -> Option<usize> {
+        let s = &self.scenarios[self.scenario_index(id)?];
+        let steps = &self.transition_steps[s.transitions.clone()];
+        let t = u16::try_from(t).ok()?;
+        steps
+            .binary_search(&t)
+            .ok()
+            .map(|k| s.transitions.start + k)
+    }
+    /// The scenario index and step t of transition `i`.
+    pub fn transition_key(&self, i: usize) -> Result<(usize, usize)> {
+        if i >= self.transitions.len() {
+            return Err(FeaturesError::IndexOutOfRange {
+                what: "transition",
+                index: i,
+                len: self.transitions.len(),
+            });
+        }
+        let s = self.scenarios.partition_point(|e| e.transitions.end <= i);
+        Ok((s, self.transition_steps[i] as usize))
+    }
+    /// Step t of transition `i` (panics if out of range; see [`Dataset::transition_key`]).
+    #[inline]
+    pub fn transition_step(&self, i: usize) -> usize {
+        self.transition_steps[i] as usize
+    }
+    /// Where transition `i` lies.
+    #[inline]
+    pub fn transition_loc(&self, i: usize) -> TransitionLoc {
+        self.transitions[i]
+    }
+    /// Record `record` of shard `shard`.
+    pub fn record(&self, shard: usize, record: usize) -> Result<RecordRef<'_>> {
+        let sh = self
+            .shards
+            .get(shard)
+            .ok_or(FeaturesError::IndexOutOfRange {
+                what: "shard",
+                index: shard,
+                len: self.shards.len(),
+            })?;
+        if record >= sh.num_records {
+            return Err(corrupt(
+                &sh.path,
+                format!("record {record} of {}", sh.num_records),
+            ));
+        }
+        let map = sh.map.as_deref().unwrap_or(&[]);
+        Ok(RecordRef::new(
+            &map[record * RECORD_BYTES..(record + 1) * RECORD_BYTES],
+        ))
+    }
+    /// Both records of transition `i`.
+    pub fn transition(&self, i: usize) -> Result<TransitionRef<'_>> {
+        let loc = *self
+            .transitions
+            .get(i)
+            .ok_or(FeaturesError::IndexOutOfRange {
+                what: "transition",
+                index: i,
+                len: self.transitions.len(),
+            })?;
+        let (s, r) = (loc.shard as usize, loc.record as usize);
+        Ok(TransitionRef {
+            current: self.record(s, r)?,
+            next: self.record(s, r + 1)?,
+        })
+    }
+    /// The merged statistics sums of the training scenarios.
+    pub fn stat_sums(&self) -> &StatSums {
+        &self.stats
+    }
+    /// Mean and standard deviation per feature element over the training scenarios' valid entries.
+    pub fn normalization(&self) -> Normalization {
+        self.stats.finish()
+    }
+}

@@ -1,0 +1,361 @@
+//! A training run: draws batches from the featurizer's store, updates the agent, logs curves,
+//! checkpoints, and resumes after a kill with the same result as an uninterrupted run.
+//!
+//! Resumption is exact because nothing random escapes the checkpoint: update noise is drawn
+//! from (seed, step), and the sampler is rebuilt from its seed and fast-forwarded by the
+//! number of draws already made.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use features::sampler::{Batch as FeatureBatch, Sampler};
+use features::store::Dataset;
+use serde::{Deserialize, Serialize};
+use tch::{Device, Kind, Tensor};
+
+use crate::config::{CqlConfig, ObsShape};
+use crate::cql::{Cql, StepLog};
+use crate::error::{LearnError, Result};
+use crate::nets::half_width;
+use crate::normalize::{batch_from_features, ObsNormalizer};
+
+/// What a run needs besides data: the schedule and where to write.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TrainSpec {
+    pub cql: CqlConfig,
+    pub seed: u64,
+    /// Write a curve row every this many updates.
+    pub log_every: u64,
+    /// Held-out metrics every this many updates (and at the end).
+    pub validate_every: u64,
+    /// Save a resumable checkpoint every this many updates.
+    pub checkpoint_every: u64,
+    /// At most this many held-out transitions for the validation metrics.
+    pub validation_transitions: usize,
+}
+
+/// One row of the training curves.
+#[derive(Debug, Clone, Copy, Serialize, Default, PartialEq)]
+pub struct CurveRow {
+    #[serde(flatten)]
+    pub log: StepLog,
+    /// Mean min(Q1, Q2)(s, π(s)) over the held-out transitions (NaN between validations).
+    pub val_q: f64,
+    /// MSE of π(s) against the expert actions, per dimension divided by the half-width.
+    pub val_mse: f64,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    Finished,
+    /// Stopped on request after saving a checkpoint; running again resumes.
+    Interrupted {
+        at_step: u64,
+    },
+}
+
+/// Files of a run directory.
+pub struct RunFiles {
+    pub dir: PathBuf,
+}
+
+impl RunFiles {
+    pub fn checkpoint(&self) -> PathBuf {
+        self.dir.join("checkpoint.safetensors")
+    }
+    pub fn final_weights(&self) -> PathBuf {
+        self.dir.join("final.safetensors")
+    }
+    pub fn curves(&self) -> PathBuf {
+        self.dir.join("curves.csv")
+    }
+    pub fn spec(&self) -> PathBuf {
+        self.dir.join("train.json")
+    }
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> LearnError + '_ {
+    move |source| LearnError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Held-out transitions as tensors, for the validation metrics.
+struct Validation {
+    obs: Option<(crate::batch::Obs, Tensor)>,
+}
+
+impl Validation {
+    fn new(
+        ds: &Dataset,
+        scenarios: &[usize],
+        limit: usize,
+        norm: &ObsNormalizer,
+        device: Device,
+    ) -> Result<Self> {
+        let mut indices = Vec::new();
+        for &s in scenarios {
+            if let Some(e) = ds.scenarios().get(s) {
+                indices.extend(e.transitions.clone());
+            }
+        }
+        if indices.is_empty() || limit == 0 {
+            return Ok(Self { obs: None });
+        }
+        // An even spread over the held-out transitions, fixed for the whole run.
+        let n = indices.len().min(limit);
+        let picked: Vec<usize> = (0..n).map(|i| indices[i * indices.len() / n]).collect();
+        let mut batch = FeatureBatch::new(n);
+        batch
+            .gather(ds, &picked)
+            .map_err(|e| LearnError::Config(format!("validation set: {e}")))?;
+        let tensors = batch_from_features(norm, &batch, device)?;
+        Ok(Self {
+            obs: Some((tensors.obs, tensors.action)),
+        })
+    }
+
+    fn metrics(&self, agent: &Cql) -> (f64, f64) {
+        let Some((obs, expert)) = &self.obs else {
+            return (f64::NAN, f64::NAN);
+        };
+        let action = agent.act(obs);
+        let (q1, q2) = agent.q_values(obs, &action);
+        let half = half_width(agent.device);
+        let mse = ((&action - expert) / &half)
+            .square()
+            .mean(Kind::Float)
+            .double_value(&[]);
+        (q1.minimum(&q2).mean(Kind::Float).double_value(&[]), mse)
+    }
+}
+
+/// Reads the curve rows of an earlier attempt that lie before `step` (a killed run may have
+/// logged past its last checkpoint; those rows are recomputed).
+fn curve_lines_before(path: &Path, step: u64) -> Result<Vec<String>> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .filter(|l| {
+            l.split(',')
+                .next()
+                .and_then(|s| s.parse::<u64>().ok())
+                .is_some_and(|s| s < step)
+        })
+        .map(str::to_string)
+        .collect())
+}
+
+const CURVE_HEADER: &str = "step,critic_loss,td_loss,cql_loss,actor_loss,q_data,q_policy,bc_lambda,bc_mse,critic_grad_norm,actor_grad_norm,val_q,val_mse";
+
+fn curve_line(r: &CurveRow) -> String {
+    let l = &r.log;
+    let f = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.6e}")
+        } else {
+            String::new()
+        }
+    };
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        l.step,
+        f(l.critic_loss),
+        f(l.td_loss),
+        f(l.cql_loss),
+        f(l.actor_loss),
+        f(l.q_data),
+        f(l.q_policy),
+        f(l.bc_lambda),
+        f(l.bc_mse),
+        f(l.critic_grad_norm),
+        f(l.actor_grad_norm),
+        f(r.val_q),
+        f(r.val_mse)
+    )
+}
+
+fn write_curves(path: &Path, lines: &[String]) -> Result<()> {
+    let tmp = path.with_extension("csv.tmp");
+    let mut f = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+    writeln!(f, "{CURVE_HEADER}").map_err(io_err(&tmp))?;
+    for l in lines {
+        writeln!(f, "{l}").map_err(io_err(&tmp))?;
+    }
+    f.sync_all().map_err(io_err(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io_err(path))
+}
+
+/// Everything a run reads.
+pub struct TrainInputs<'a> {
+    pub dataset: &'a Dataset,
+    /// Held-out scenario indices for the validation metrics.
+    pub validation_scenarios: &'a [usize],
+    /// Builds the run's sampler from scratch (called again on resume, then fast-forwarded).
+    pub make_sampler: &'a dyn Fn() -> Result<Box<dyn Sampler>>,
+    pub device: Device,
+    /// Called after every update with the number of updates done.
+    pub progress: &'a dyn Fn(u64),
+    /// Set to stop after the current update; the run saves a checkpoint and returns `Interrupted`.
+    pub stop: &'a AtomicBool,
+}
+
+/// Trains (or resumes) the run in `dir`. A checkpoint left by an earlier attempt with the same
+/// spec is resumed; one with a different spec is an error, never silently overwritten.
+pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<Outcome> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let files = RunFiles {
+        dir: dir.to_path_buf(),
+    };
+    let spec_json =
+        serde_json::to_string_pretty(spec).map_err(|e| LearnError::Config(e.to_string()))?;
+    let spec_path = files.spec();
+    if spec_path.exists() {
+        let old = std::fs::read_to_string(&spec_path).map_err(io_err(&spec_path))?;
+        if old != spec_json {
+            return Err(LearnError::Checkpoint {
+                path: spec_path,
+                message: "this run directory holds a run with another spec; use a new directory"
+                    .into(),
+            });
+        }
+    } else {
+        std::fs::write(&spec_path, &spec_json).map_err(io_err(&spec_path))?;
+    }
+
+    let ds = inputs.dataset;
+    let device = inputs.device;
+    let mut agent = Cql::new(spec.cql.clone(), ObsShape::default(), spec.seed, device)?;
+    agent.normalizer = ObsNormalizer::from_stats(&ds.normalization(), device)?;
+    if files.checkpoint().exists() {
+        agent.load(&files.checkpoint())?;
+    }
+    let start = agent.step;
+    let batch_size = spec.cql.batch_size;
+    let mut sampler = (inputs.make_sampler)()?;
+    for _ in 0..start * batch_size as u64 {
+        sampler.next_index();
+    }
+    let mut lines = curve_lines_before(&files.curves(), start)?;
+    let validation = Validation::new(
+        ds,
+        inputs.validation_scenarios,
+        spec.validation_transitions,
+        &agent.normalizer,
+        device,
+    )?;
+    let mut host = FeatureBatch::new(batch_size);
+    let sample_err =
+        |e: features::FeaturesError| LearnError::Config(format!("sampling a batch: {e}"));
+
+    for step in start..spec.cql.steps {
+        if inputs.stop.load(Ordering::SeqCst) {
+            agent.save(&files.checkpoint())?;
+            write_curves(&files.curves(), &lines)?;
+            return Ok(Outcome::Interrupted { at_step: step });
+        }
+        sampler.sample(ds, &mut host).map_err(sample_err)?;
+        let batch = batch_from_features(&agent.normalizer, &host, device)?;
+        let log = agent.update(&batch)?;
+        let last = step + 1 == spec.cql.steps;
+        if step % spec.log_every == 0 || last {
+            let (val_q, val_mse) = if step % spec.validate_every == 0 || last {
+                validation.metrics(&agent)
+            } else {
+                (f64::NAN, f64::NAN)
+            };
+            lines.push(curve_line(&CurveRow {
+                log,
+                val_q,
+                val_mse,
+            }));
+        }
+        if (step + 1) % spec.checkpoint_every == 0 && !last {
+            agent.save(&files.checkpoint())?;
+            write_curves(&files.curves(), &lines)?;
+        }
+        (inputs.progress)(step + 1);
+    }
+    agent.save(&files.checkpoint())?;
+    agent.save(&files.final_weights())?;
+    write_curves(&files.curves(), &lines)?;
+    plot_curves(&files)?;
+    Ok(Outcome::Finished)
+}
+
+/// Loads a trained agent for inference from a checkpoint written by `train`.
+pub fn load_agent(dir: &Path, device: Device) -> Result<Cql> {
+    let files = RunFiles {
+        dir: dir.to_path_buf(),
+    };
+    let spec_path = files.spec();
+    let text = std::fs::read_to_string(&spec_path).map_err(io_err(&spec_path))?;
+    let spec: TrainSpec = serde_json::from_str(&text).map_err(|e| LearnError::Checkpoint {
+        path: spec_path,
+        message: e.to_string(),
+    })?;
+    let mut agent = Cql::new(spec.cql, ObsShape::default(), spec.seed, device)?;
+    agent.load(&files.final_weights())?;
+    Ok(agent)
+}
+
+/// Draws the curves as PNGs beside the CSV.
+pub fn plot_curves(files: &RunFiles) -> Result<()> {
+    let path = files.curves();
+    let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
+    let header: Vec<&str> = CURVE_HEADER.split(',').collect();
+    let column = |name: &str| -> Vec<(f64, f64)> {
+        let Some(c) = header.iter().position(|h| *h == name) else {
+            return Vec::new();
+        };
+        text.lines()
+            .skip(1)
+            .filter_map(|l| {
+                let cells: Vec<&str> = l.split(',').collect();
+                Some((cells.first()?.parse().ok()?, cells.get(c)?.parse().ok()?))
+            })
+            .collect()
+    };
+    let figure = |file: &str, title: &str, y: &str, names: &[&str]| -> Result<()> {
+        let series: Vec<plot::Series> = names
+            .iter()
+            .map(|n| plot::Series {
+                name: n.to_string(),
+                points: column(n),
+            })
+            .collect();
+        plot::lines(&files.dir.join(file), title, "update", y, &series).map_err(|e| {
+            LearnError::Checkpoint {
+                path: files.dir.join(file),
+                message: e.to_string(),
+            }
+        })
+    };
+    figure(
+        "curves_loss.png",
+        "Losses",
+        "loss",
+        &["critic_loss", "td_loss", "cql_loss", "actor_loss"],
+    )?;
+    figure(
+        "curves_q.png",
+        "Q values",
+        "Q",
+        &["q_data", "q_policy", "val_q"],
+    )?;
+    figure(
+        "curves_bc.png",
+        "Behaviour cloning",
+        "value",
+        &["bc_lambda", "bc_mse", "val_mse"],
+    )?;
+    Ok(())
+}

@@ -1,0 +1,163 @@
+//! A training run killed in the middle and started again ends with the same weights and
+//! curves as an uninterrupted run; and a short BC-weighted run moves the actor towards the expert.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use features::sampler::{Sampler, UniformSampler};
+use features::store::{build_store, Dataset, StoreConfig, VecSource};
+use features::testing::road_scene;
+use learn::train::{train, Outcome, TrainInputs, TrainSpec};
+use learn::{CqlConfig, Result};
+use tch::Device;
+
+fn dataset(dir: &Path) -> Dataset {
+    let scenarios = (0..6u64)
+        .map(|k| road_scene(&format!("scn-{k}"), k, 4 + k as usize, 2, 0))
+        .collect();
+    let train_ids = (0..4).map(|k| format!("scn-{k}")).collect();
+    let cfg = StoreConfig {
+        train_scenarios: Some(train_ids),
+        ..Default::default()
+    };
+    build_store(
+        dir,
+        &VecSource {
+            units: vec![("u".into(), scenarios)],
+        },
+        &cfg,
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    Dataset::open(dir).unwrap()
+}
+
+fn spec(steps: u64) -> TrainSpec {
+    let mut cql = CqlConfig::smoke();
+    cql.steps = steps;
+    cql.batch_size = 32;
+    TrainSpec {
+        cql,
+        seed: 5,
+        log_every: 2,
+        validate_every: 4,
+        checkpoint_every: 5,
+        validation_transitions: 64,
+    }
+}
+
+fn run(ds: &Dataset, dir: &Path, spec: &TrainSpec, stop_after: Option<u64>) -> Outcome {
+    let train_scn = ds.train_scenarios();
+    let val: Vec<usize> = (0..ds.num_scenarios())
+        .filter(|s| !train_scn.contains(s))
+        .collect();
+    let make = || -> Result<Box<dyn Sampler>> {
+        Ok(Box::new(
+            UniformSampler::new(ds, &train_scn, 99)
+                .map_err(|e| learn::LearnError::Config(e.to_string()))?,
+        ))
+    };
+    let stop = AtomicBool::new(false);
+    let done = AtomicU64::new(0);
+    let progress = |n: u64| {
+        done.store(n, Ordering::SeqCst);
+        if Some(n) == stop_after {
+            stop.store(true, Ordering::SeqCst);
+        }
+    };
+    let inputs = TrainInputs {
+        dataset: ds,
+        validation_scenarios: &val,
+        make_sampler: &make,
+        device: Device::Cpu,
+        progress: &progress,
+        stop: &stop,
+    };
+    train(dir, spec, &inputs).unwrap()
+}
+
+#[test]
+fn killed_and_resumed_run_equals_uninterrupted_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = dataset(&tmp.path().join("store"));
+    let spec = spec(12);
+    assert_eq!(
+        run(&ds, &tmp.path().join("a"), &spec, None),
+        Outcome::Finished
+    );
+    // Stop after update 7: past the checkpoint at 5, so updates 5..7 are redone on resume.
+    assert_eq!(
+        run(&ds, &tmp.path().join("b"), &spec, Some(7)),
+        Outcome::Interrupted { at_step: 7 }
+    );
+    // Simulate a kill that lost the checkpoint written at the stop: keep the one from step 5.
+    assert_eq!(
+        run(&ds, &tmp.path().join("b"), &spec, None),
+        Outcome::Finished
+    );
+    let read = |run: &str| -> std::collections::BTreeMap<String, Vec<u8>> {
+        let tensors =
+            tch::Tensor::read_safetensors(tmp.path().join(run).join("final.safetensors")).unwrap();
+        tensors
+            .into_iter()
+            .map(|(k, t)| {
+                let mut bytes = vec![0u8; t.numel() * t.kind().elt_size_in_bytes()];
+                t.copy_data_u8(&mut bytes, t.numel());
+                (k, bytes)
+            })
+            .collect()
+    };
+    let (a, b) = (read("a"), read("b"));
+    assert!(
+        a.len() > 100,
+        "weights, target, optimizer moments and statistics are saved"
+    );
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (k, va) in &a {
+        assert!(
+            va == &b[k],
+            "tensor {k} of the resumed run differs from the uninterrupted run"
+        );
+    }
+    let ca = std::fs::read_to_string(tmp.path().join("a/curves.csv")).unwrap();
+    let cb = std::fs::read_to_string(tmp.path().join("b/curves.csv")).unwrap();
+    assert_eq!(ca, cb);
+    assert_eq!(
+        ca.lines().count(),
+        1 + 7,
+        "rows at steps 0,2,..,10 and the last (11)"
+    );
+    for png in ["curves_loss.png", "curves_q.png", "curves_bc.png"] {
+        assert!(tmp.path().join("a").join(png).exists(), "{png}");
+    }
+}
+
+#[test]
+fn a_run_with_another_spec_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = dataset(&tmp.path().join("store"));
+    assert_eq!(
+        run(&ds, &tmp.path().join("r"), &spec(3), None),
+        Outcome::Finished
+    );
+    let train_scn = ds.train_scenarios();
+    let make = || -> Result<Box<dyn Sampler>> {
+        Ok(Box::new(
+            UniformSampler::new(&ds, &train_scn, 99)
+                .map_err(|e| learn::LearnError::Config(e.to_string()))?,
+        ))
+    };
+    let stop = AtomicBool::new(false);
+    let inputs = TrainInputs {
+        dataset: &ds,
+        validation_scenarios: &[],
+        make_sampler: &make,
+        device: Device::Cpu,
+        progress: &|_| {},
+        stop: &stop,
+    };
+    let err =
+        train(&tmp.path().join("r"), &spec(4), &inputs).expect_err("spec mismatch must be refused");
+    assert!(err.to_string().contains("another spec"), "{err}");
+}

@@ -1,0 +1,91 @@
+//! Command-line definitions: one subcommand per stage.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "orchestrator",
+    version,
+    about = "Data-curated offline RL for motion planning on WOMD: data, simulator, scores, CQL, evaluation"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Summarise WOMD TFRecord files (Scenario or tf.Example): counts per scenario and CRC status.
+    Inspect(InspectArgs),
+    /// The native simulator's tools.
+    #[command(subcommand)]
+    Sim(SimCommand),
+    /// Generate the synthetic WOMD-format corpus (Scenario TFRecord shards + events.csv).
+    Synth(SynthArgs),
+    /// The whole pipeline for all eight agents: data → features → scores → training → evaluation → table.
+    RunSuite(RunSuiteArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// Files, directories, globs or `name@N` shard specs.
+    #[arg(required = true)]
+    pub files: Vec<String>,
+    /// Print JSON (one document for all files) instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Count and report corrupt records and go on, instead of stopping at the first.
+    #[arg(long)]
+    pub skip_corrupt: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SimCommand {
+    /// Recompute every expected field of Waymax golden files and compare (exit 1 beyond tolerance).
+    CheckGolden(CheckGoldenArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct CheckGoldenArgs {
+    /// Golden JSON files in the documented schema (e.g. ../shared/golden/*.json).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// Output folder (created).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 1000)]
+    pub scenarios: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// A YAML synth config (event mix, families, shard size); --scenarios and --seed override it.
+    #[arg(long)]
+    pub events: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct RunSuiteArgs {
+    /// A preset in configs/ (smoke, quick, paper).
+    #[arg(long, default_value = "smoke")]
+    pub preset: String,
+    /// A config file instead of a preset.
+    #[arg(long, conflicts_with = "preset")]
+    pub config: Option<PathBuf>,
+    /// WOMD Scenario files (files, folders, globs, `name@N`); default: the built-in synthetic corpus.
+    #[arg(long, num_args = 1..)]
+    pub data: Option<Vec<String>>,
+    /// Training seeds per agent (overrides the preset).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// Stage outputs (cache) folder; default runs/<name>.
+    #[arg(long)]
+    pub work_dir: Option<PathBuf>,
+    /// Results folder; default results/<name>.
+    #[arg(long)]
+    pub results_dir: Option<PathBuf>,
+}

@@ -1,0 +1,126 @@
+//! The run-suite config: one serde type with a section per stage, unknown fields rejected,
+//! cross-field checks in `validate`. Presets are YAML files in `configs/`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+
+/// How the scenarios are split. The evaluation set is drawn first (a seeded sample of the
+/// sorted ids), then the validation set from the rest; the remaining scenarios train.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SplitConfig {
+    pub eval_fraction: f64,
+    /// At most this many evaluation episodes (the study states 1,000).
+    pub max_eval: usize,
+    pub validation_fraction: f64,
+}
+
+/// The learner's schedule and logging.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainSection {
+    pub cql: learn::CqlConfig,
+    pub log_every: u64,
+    pub validate_every: u64,
+    pub checkpoint_every: u64,
+    pub validation_transitions: usize,
+    /// `auto`, `cpu` or `cuda`.
+    pub device: String,
+}
+
+/// Closed-loop evaluation settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalSection {
+    /// `log_replay` (the study's protocol) or `idm`.
+    pub sim_agents: String,
+    pub batch_size: usize,
+    pub bootstrap_resamples: usize,
+    /// Episodes (the first ones by sorted id) written as MCAP rollout logs and filmstrips.
+    pub log_episodes: usize,
+}
+
+/// Everything `run-suite` does, resolved; written beside every output it makes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuiteConfig {
+    pub name: String,
+    pub seed: u64,
+    /// Training seeds per agent.
+    pub seeds: usize,
+    /// The built-in corpus, used when no `--data` is given.
+    pub synth: synth::SynthConfig,
+    pub split: SplitConfig,
+    pub featurize: features::store::StoreConfig,
+    pub scoring: scoring::ScoringConfig,
+    pub scouts: learn::ScoutConfig,
+    pub train: TrainSection,
+    pub eval: EvalSection,
+}
+
+impl SuiteConfig {
+    pub fn validate(&self) -> anyhow::Result<()> {
+        if self.seeds == 0 {
+            bail!("config: seeds must be at least 1");
+        }
+        let s = &self.split;
+        if !(0.0..1.0).contains(&s.eval_fraction) || !(0.0..1.0).contains(&s.validation_fraction) {
+            bail!("config: split fractions must lie in [0, 1)");
+        }
+        if s.eval_fraction + s.validation_fraction >= 1.0 {
+            bail!("config: eval and validation fractions leave no training scenarios");
+        }
+        if self.featurize.train_scenarios.is_some() {
+            bail!("config: featurize.train_scenarios is set by the split, not by the config");
+        }
+        if !["log_replay", "idm"].contains(&self.eval.sim_agents.as_str()) {
+            bail!(
+                "config: eval.sim_agents must be log_replay or idm, not {}",
+                self.eval.sim_agents
+            );
+        }
+        if self.train.log_every == 0
+            || self.train.checkpoint_every == 0
+            || self.train.validate_every == 0
+        {
+            bail!("config: train.log_every, validate_every and checkpoint_every must be positive");
+        }
+        self.train.cql.validate()?;
+        self.scoring.validate()?;
+        self.synth.validate()?;
+        Ok(())
+    }
+
+    pub fn from_file(path: &Path) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading config {}", path.display()))?;
+        let cfg: Self = serde_yaml::from_str(&text)
+            .with_context(|| format!("parsing config {}", path.display()))?;
+        cfg.validate()
+            .with_context(|| format!("checking config {}", path.display()))?;
+        Ok(cfg)
+    }
+}
+
+/// The folder holding the presets: `configs/` of the working directory, else of the source tree.
+pub fn configs_dir() -> PathBuf {
+    let here = PathBuf::from("configs");
+    if here.is_dir() {
+        return here;
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs")
+}
+
+/// Loads `configs/<preset>.yaml`.
+pub fn preset(name: &str) -> anyhow::Result<SuiteConfig> {
+    let path = configs_dir().join(format!("{name}.yaml"));
+    if !path.exists() {
+        bail!(
+            "no preset `{name}`: {} does not exist (presets: smoke, quick, paper)",
+            path.display()
+        );
+    }
+    SuiteConfig::from_file(&path)
+}

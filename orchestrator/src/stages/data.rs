@@ -1,0 +1,118 @@
+//! Data in: the synthetic corpus (when no data is given), the scenario index and the split.
+
+use std::collections::{BTreeSet, HashMap};
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+use womd::{read_scenarios, ReadOptions, Scenario};
+
+use super::{is_done, json, mark_done, stable_hash, stage_dir};
+use crate::config::SplitConfig;
+use crate::progress;
+
+/// Generates the synthetic corpus into `<root>/synth-<key>` (skipped when already there).
+pub fn synth_stage(root: &Path, cfg: &synth::SynthConfig) -> anyhow::Result<PathBuf> {
+    let key = stable_hash(&["synth", &json(cfg)?]);
+    let dir = stage_dir(root, "synth", &key);
+    if is_done(&dir, &key) {
+        return Ok(dir);
+    }
+    let summary = generate(cfg, &dir)?;
+    println!("{}", synth::report(&summary));
+    mark_done(&dir, &key, cfg)?;
+    Ok(dir)
+}
+
+/// Runs the generator with a progress bar.
+pub fn generate(cfg: &synth::SynthConfig, dir: &Path) -> anyhow::Result<synth::SynthSummary> {
+    let pb = progress::bar("synth", cfg.scenarios as u64);
+    let summary = synth::generate(cfg, dir, |p| pb.set_position(p.done as u64))
+        .with_context(|| format!("generating the synthetic corpus in {}", dir.display()))?;
+    pb.finish();
+    Ok(summary)
+}
+
+/// The shard files of a synth folder (its `*.tfrecord-*` files).
+pub fn synth_shards(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let pattern = format!("{}/synth.tfrecord-*", dir.display());
+    Ok(womd::expand_paths(&[pattern])?)
+}
+
+/// Scenario ids in the input files, and the split.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Index {
+    pub files: Vec<PathBuf>,
+    /// Sorted scenario ids.
+    pub ids: Vec<String>,
+    pub train: BTreeSet<String>,
+    pub validation: BTreeSet<String>,
+    pub eval: BTreeSet<String>,
+}
+
+impl Index {
+    /// Reads every scenario once to list the ids (duplicates are an error) and splits them.
+    pub fn build(files: &[PathBuf], split: &SplitConfig, seed: u64) -> anyhow::Result<Self> {
+        let mut seen: HashMap<String, String> = HashMap::new();
+        let pb = progress::bar("parse", files.len() as u64);
+        for item in read_scenarios(files, ReadOptions::default()) {
+            let (loc, s) = item.context("reading the input scenarios")?;
+            if let Some(first) = seen.insert(s.id.clone(), loc.to_string()) {
+                bail!("scenario id {} appears twice: {first} and {loc}", s.id);
+            }
+            pb.set_message(s.id.clone());
+        }
+        pb.finish_and_clear();
+        let mut ids: Vec<String> = seen.into_keys().collect();
+        ids.sort();
+        if ids.len() < 3 {
+            bail!(
+                "{} scenarios are too few to split into train, validation and evaluation",
+                ids.len()
+            );
+        }
+        let n = ids.len() as f64;
+        let n_eval = ((split.eval_fraction * n).round() as usize).clamp(1, split.max_eval.max(1));
+        let eval: BTreeSet<String> = eval::sample_ids(&ids, n_eval, seed).into_iter().collect();
+        let rest: Vec<String> = ids.iter().filter(|i| !eval.contains(*i)).cloned().collect();
+        let n_val = ((split.validation_fraction * n).round() as usize).min(rest.len() - 1);
+        let validation: BTreeSet<String> = eval::sample_ids(&rest, n_val, seed.wrapping_add(1))
+            .into_iter()
+            .collect();
+        let train = rest
+            .into_iter()
+            .filter(|i| !validation.contains(i))
+            .collect();
+        Ok(Self {
+            files: files.to_vec(),
+            ids,
+            train,
+            validation,
+            eval,
+        })
+    }
+
+    pub fn key(&self) -> anyhow::Result<String> {
+        Ok(stable_hash(&["index", &json(self)?]))
+    }
+}
+
+/// The scenarios of `ids`, read from `files`, in sorted id order.
+pub fn load_scenarios(files: &[PathBuf], ids: &BTreeSet<String>) -> anyhow::Result<Vec<Scenario>> {
+    let mut out = Vec::with_capacity(ids.len());
+    for item in read_scenarios(files, ReadOptions::default()) {
+        let (_, s) = item.context("reading scenarios")?;
+        if ids.contains(&s.id) {
+            out.push(s);
+        }
+    }
+    out.sort_by(|a, b| a.id.cmp(&b.id));
+    if out.len() != ids.len() {
+        bail!(
+            "found {} of the {} scenarios asked for",
+            out.len(),
+            ids.len()
+        );
+    }
+    Ok(out)
+}

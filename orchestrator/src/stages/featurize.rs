@@ -1,0 +1,74 @@
+//! Featurization: the training and validation scenarios into the memory-mapped store
+//! (evaluation scenarios stay out of it: they are never trained or scored on).
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use features::store::{build_store, Dataset, FileSource, ScenarioSource, StoreConfig};
+use womd::{ReadOptions, Scenario};
+
+use super::data::Index;
+use super::{is_done, json, mark_done, stable_hash, stage_dir};
+use crate::progress;
+
+/// A file source that keeps only the listed scenario ids.
+struct Kept<'a> {
+    inner: FileSource,
+    keep: &'a BTreeSet<String>,
+}
+
+impl ScenarioSource for Kept<'_> {
+    fn unit_names(&self) -> Vec<String> {
+        self.inner.unit_names()
+    }
+    fn open_unit(
+        &self,
+        unit: usize,
+    ) -> features::Result<Box<dyn Iterator<Item = features::Result<Scenario>> + Send + '_>> {
+        let keep = self.keep;
+        let it = self.inner.open_unit(unit)?;
+        Ok(Box::new(it.filter(move |s| {
+            s.as_ref().map_or(true, |s| keep.contains(&s.id))
+        })))
+    }
+}
+
+/// Builds (or resumes) the store of the index's training and validation scenarios.
+pub fn featurize_stage(
+    root: &Path,
+    index: &Index,
+    cfg: &StoreConfig,
+) -> anyhow::Result<(PathBuf, Dataset)> {
+    let mut cfg = cfg.clone();
+    cfg.train_scenarios = Some(index.train.clone());
+    let key = stable_hash(&["featurize", &index.key()?, &json(&cfg)?]);
+    let dir = stage_dir(root, "store", &key);
+    if !is_done(&dir, &key) {
+        let keep: BTreeSet<String> = index.train.union(&index.validation).cloned().collect();
+        let source = Kept {
+            inner: FileSource::new(index.files.clone(), ReadOptions::default()),
+            keep: &keep,
+        };
+        let pb = progress::bar("featurize", index.files.len() as u64);
+        let report = build_store(
+            &dir,
+            &source,
+            &cfg,
+            &|p| {
+                pb.set_position(p.units_done as u64);
+                pb.set_message(format!("{} transitions", p.transitions_done));
+            },
+            &progress::STOP,
+        )
+        .with_context(|| format!("featurizing into {}", dir.display()))?;
+        pb.finish_and_clear();
+        if progress::stopped() {
+            anyhow::bail!("interrupted during featurization; run again to resume");
+        }
+        println!("featurize: {report:?}");
+        mark_done(&dir, &key, &cfg)?;
+    }
+    let ds = Dataset::open(&dir).with_context(|| format!("opening the store {}", dir.display()))?;
+    Ok((dir, ds))
+}

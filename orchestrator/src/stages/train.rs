@@ -1,0 +1,184 @@
+//! Training the eight agents: the same schedule and training scenarios for all, differing
+//! only in the BC term and in how their batches are sampled.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use features::sampler::{
+    Sampler, ScenarioSampler, TimestepSampler, UniformSampler, DEFAULT_SHUFFLE_BUFFER,
+};
+use features::store::Dataset;
+use learn::train::{train, Outcome, TrainInputs, TrainSpec};
+use scoring::{Level, ScoreKind};
+
+use super::score::Scores;
+use super::{json, stable_hash};
+use crate::config::TrainSection;
+use crate::progress;
+
+/// How an agent's batches are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sampling {
+    Uniform,
+    Scores(ScoreKind, Level),
+}
+
+/// One of the study's agents.
+#[derive(Debug, Clone, Copy)]
+pub struct AgentDef {
+    pub name: &'static str,
+    pub bc: bool,
+    pub sampling: Sampling,
+}
+
+/// The study's eight agents, in the published table's order.
+pub const AGENTS: [AgentDef; 8] = [
+    AgentDef {
+        name: "CQL",
+        bc: false,
+        sampling: Sampling::Uniform,
+    },
+    AgentDef {
+        name: "CQL+BC",
+        bc: true,
+        sampling: Sampling::Uniform,
+    },
+    AgentDef {
+        name: "CQL-H",
+        bc: true,
+        sampling: Sampling::Scores(ScoreKind::Heuristic, Level::Timestep),
+    },
+    AgentDef {
+        name: "CQL-HS",
+        bc: true,
+        sampling: Sampling::Scores(ScoreKind::Heuristic, Level::Scenario),
+    },
+    AgentDef {
+        name: "CQL-E",
+        bc: true,
+        sampling: Sampling::Scores(ScoreKind::Ensemble, Level::Timestep),
+    },
+    AgentDef {
+        name: "CQL-ES",
+        bc: true,
+        sampling: Sampling::Scores(ScoreKind::Ensemble, Level::Scenario),
+    },
+    AgentDef {
+        name: "CQL-AR",
+        bc: true,
+        sampling: Sampling::Scores(ScoreKind::Rarity, Level::Timestep),
+    },
+    AgentDef {
+        name: "CQL-ARS",
+        bc: true,
+        sampling: Sampling::Scores(ScoreKind::Rarity, Level::Scenario),
+    },
+];
+
+/// A folder-safe form of an agent name (`CQL+BC` → `CQL_BC`).
+pub fn folder_name(agent: &str) -> String {
+    agent
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+fn sampler_seed(seed: u64) -> u64 {
+    seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(17)
+}
+
+/// Trains (or resumes, or finds finished) one agent for one seed; returns its run folder.
+#[allow(clippy::too_many_arguments)]
+pub fn train_agent(
+    root: &Path,
+    store_key: &str,
+    ds: &Dataset,
+    validation: &[usize],
+    scores: &Scores,
+    agent: &AgentDef,
+    section: &TrainSection,
+    seed: u64,
+    device: tch::Device,
+    pb: &indicatif::ProgressBar,
+) -> anyhow::Result<PathBuf> {
+    let mut cql = section.cql.clone();
+    cql.bc = agent.bc;
+    let spec = TrainSpec {
+        cql,
+        seed,
+        log_every: section.log_every,
+        validate_every: section.validate_every,
+        checkpoint_every: section.checkpoint_every,
+        validation_transitions: section.validation_transitions,
+    };
+    // One folder for all agents trained on these inputs; each run's train.json guards its spec.
+    let key = stable_hash(&[
+        "train",
+        store_key,
+        &scores.dir.display().to_string(),
+        &json(section)?,
+    ]);
+    let dir = root
+        .join(format!("agents-{}", &key[..12]))
+        .join(folder_name(agent.name))
+        .join(format!("seed-{seed}"));
+    if dir.join("final.safetensors").exists() {
+        pb.inc(spec.cql.steps);
+        return Ok(dir);
+    }
+    let train_scenarios = ds.train_scenarios();
+    let make_sampler = || -> learn::Result<Box<dyn Sampler>> {
+        let err = |e: features::FeaturesError| {
+            learn::LearnError::Config(format!("sampler of {}: {e}", agent.name))
+        };
+        let s = sampler_seed(seed);
+        Ok(match agent.sampling {
+            Sampling::Uniform => {
+                Box::new(UniformSampler::new(ds, &train_scenarios, s).map_err(err)?)
+            }
+            Sampling::Scores(kind, Level::Timestep) => {
+                let (_, map) =
+                    scoring::read_timestep_scores(&scores.path(kind, Level::Timestep), None)
+                        .map_err(|e| learn::LearnError::Config(e.to_string()))?;
+                Box::new(TimestepSampler::new(ds, &train_scenarios, &map, s).map_err(err)?)
+            }
+            Sampling::Scores(kind, Level::Scenario) => {
+                let (_, map) =
+                    scoring::read_scenario_scores(&scores.path(kind, Level::Scenario), None)
+                        .map_err(|e| learn::LearnError::Config(e.to_string()))?;
+                Box::new(
+                    ScenarioSampler::new(ds, &train_scenarios, &map, DEFAULT_SHUFFLE_BUFFER, s)
+                        .map_err(err)?,
+                )
+            }
+        })
+    };
+    let base = pb.position();
+    let progress = |n: u64| pb.set_position(base + n);
+    let inputs = TrainInputs {
+        dataset: ds,
+        validation_scenarios: validation,
+        make_sampler: &make_sampler,
+        device,
+        progress: &progress,
+        stop: &progress::STOP,
+    };
+    pb.set_message(format!("{} seed {seed}", agent.name));
+    match train(&dir, &spec, &inputs)
+        .with_context(|| format!("training {} (seed {seed})", agent.name))?
+    {
+        Outcome::Finished => Ok(dir),
+        Outcome::Interrupted { at_step } => {
+            anyhow::bail!(
+                "interrupted while training {} at update {at_step}; run again to resume",
+                agent.name
+            )
+        }
+    }
+}

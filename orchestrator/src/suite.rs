@@ -1,0 +1,206 @@
+//! `orchestrator run-suite`: synth (when no data is given) → parse → featurize → score → train
+//! the eight agents → evaluate → report. Every stage caches its output under the run folder,
+//! keyed by its inputs and config, so a re-run skips finished work and a killed run resumes.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use eval::SdcDriver;
+
+use crate::config::SuiteConfig;
+use crate::progress;
+use crate::stages::data::{load_scenarios, synth_shards, synth_stage, Index};
+use crate::stages::evaluate::{eval_config, run_agent, run_driver, write_results, RunFacts};
+use crate::stages::featurize::featurize_stage;
+use crate::stages::score::score_stage;
+use crate::stages::train::{folder_name, train_agent, AGENTS};
+use crate::stages::{json, stable_hash};
+
+/// Where a suite reads and writes.
+pub struct SuitePaths {
+    /// Input files (`None`: the built-in synthetic corpus).
+    pub data: Option<Vec<String>>,
+    /// Stage outputs (the cache).
+    pub work: PathBuf,
+    /// Where `table.csv`, `comparison.csv` and `report.md` go.
+    pub results: PathBuf,
+    /// The published table to compare with.
+    pub published: PathBuf,
+}
+
+fn git_revision() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
+    let started = Instant::now();
+    std::fs::create_dir_all(&paths.work)
+        .with_context(|| format!("creating {}", paths.work.display()))?;
+    let device = learn::device::select(&cfg.train.device)?;
+    let work = &paths.work;
+
+    let (files, events_csv) = match &paths.data {
+        Some(specs) => (womd::expand_paths(specs)?, None),
+        None => {
+            let dir = synth_stage(work, &cfg.synth)?;
+            (synth_shards(&dir)?, Some(dir.join("events.csv")))
+        }
+    };
+    let index = Index::build(&files, &cfg.split, cfg.seed)?;
+    println!(
+        "scenarios: {} ({} train, {} validation, {} evaluation)",
+        index.ids.len(),
+        index.train.len(),
+        index.validation.len(),
+        index.eval.len()
+    );
+    let (store_dir, ds) = featurize_stage(work, &index, &cfg.featurize)?;
+    let store_key = stable_hash(&["store", &store_dir.display().to_string()]);
+    let scores = score_stage(
+        work,
+        &store_key,
+        &ds,
+        &index,
+        &cfg.scoring,
+        &cfg.scouts,
+        cfg.seed,
+        events_csv.as_deref(),
+        device,
+    )?;
+
+    let validation: Vec<usize> = index
+        .validation
+        .iter()
+        .filter_map(|id| ds.scenario_index(id))
+        .collect();
+    let seeds: Vec<u64> = (0..cfg.seeds as u64).map(|k| cfg.seed + k).collect();
+    let total = (AGENTS.len() * seeds.len()) as u64 * cfg.train.cql.steps;
+    let pb = progress::bar("train", total);
+    let mut runs = Vec::new();
+    for &seed in &seeds {
+        for agent in &AGENTS {
+            let dir = train_agent(
+                work,
+                &store_key,
+                &ds,
+                &validation,
+                &scores,
+                agent,
+                &cfg.train,
+                seed,
+                device,
+                &pb,
+            )?;
+            runs.push((agent.name, seed, dir));
+        }
+    }
+    pb.finish_and_clear();
+
+    let eval_scenarios = load_scenarios(&index.files, &index.eval)?;
+    let keep: Vec<String> = index
+        .eval
+        .iter()
+        .take(cfg.eval.log_episodes)
+        .cloned()
+        .collect();
+    let eval_root = work.join(format!(
+        "eval-{}",
+        &stable_hash(&[&store_key, &json(&cfg.eval)?, &json(&cfg.train)?])[..12]
+    ));
+    let mut records = Vec::new();
+    let pb = progress::bar("evaluate", (2 + runs.len()) as u64);
+    let refs = [
+        (SdcDriver::ExpertLog, "expert_log"),
+        (SdcDriver::ConstantVelocity, "constant_velocity"),
+    ];
+    for (driver, folder) in refs {
+        pb.set_message(folder);
+        records.extend(run_driver(
+            &eval_root.join(folder),
+            &eval_scenarios,
+            driver,
+            &eval_config(&cfg.eval, 0, &keep),
+        )?);
+        pb.inc(1);
+    }
+    for (name, seed, dir) in &runs {
+        pb.set_message(format!("{name} seed {seed}"));
+        let out = eval_root
+            .join(folder_name(name))
+            .join(format!("seed-{seed}"));
+        records.extend(run_agent(
+            &out,
+            &eval_scenarios,
+            name,
+            dir,
+            &eval_config(&cfg.eval, *seed, &keep),
+            device,
+        )?);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+
+    let curves = runs
+        .iter()
+        .filter(|(_, s, _)| *s == seeds[0])
+        .map(|(name, _, dir)| (name.to_string(), dir.join("curves_loss.png")))
+        .collect();
+    let header = format!(
+        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}\n- device: {}; git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
+        cfg.name,
+        cfg.name,
+        cfg.seed,
+        cfg.seeds,
+        paths.data.as_ref().map_or("built-in synthetic corpus".to_string(), |d| d.join(" ")),
+        index.train.len(),
+        index.validation.len(),
+        index.eval.len(),
+        cfg.eval.sim_agents,
+        learn::device::describe(device),
+        git_revision(),
+        started.elapsed().as_secs_f64() / 60.0,
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        work.display(),
+    );
+    write_results(
+        &paths.results,
+        &records,
+        &cfg.eval,
+        cfg.seed,
+        &paths.published,
+        &RunFacts { header, curves },
+    )?;
+    std::fs::write(
+        paths.results.join("config.yaml"),
+        serde_yaml::to_string(cfg)?,
+    )?;
+    println!("results in {}", paths.results.display());
+    Ok(())
+}
+
+/// The default folders of a preset's run: `runs/<name>` for stage outputs, `results/<name>` for the table.
+pub fn default_paths(
+    name: &str,
+    data: Option<Vec<String>>,
+    work: Option<PathBuf>,
+    results: Option<PathBuf>,
+) -> SuitePaths {
+    let published = if Path::new("results/paper_table.csv").exists() {
+        PathBuf::from("results/paper_table.csv")
+    } else {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../results/paper_table.csv")
+    };
+    SuitePaths {
+        data,
+        work: work.unwrap_or_else(|| PathBuf::from("runs").join(name)),
+        results: results.unwrap_or_else(|| PathBuf::from("results").join(name)),
+        published,
+    }
+}

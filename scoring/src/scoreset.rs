@@ -1,0 +1,244 @@
+//! One family's scores at both levels, as every score function returns them and every
+//! score file stores them: timestep rows keyed by (scenario id, t), scenario rows keyed by
+//! id, each with its named components, plus the header facts (kind, config, seed, the
+//! source keys' fingerprint, derived statistics such as normalisers).
+
+use std::collections::HashMap;
+
+use features::sampler::{ScenarioScores, TimestepScores};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, ScoringError};
+use crate::keys::TransitionKeys;
+
+/// The score families.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScoreKind {
+    Heuristic,
+    Ensemble,
+    Rarity,
+    Hybrid,
+}
+
+impl ScoreKind {
+    /// Every kind, in report order.
+    pub const ALL: [ScoreKind; 4] = [
+        ScoreKind::Heuristic,
+        ScoreKind::Ensemble,
+        ScoreKind::Rarity,
+        ScoreKind::Hybrid,
+    ];
+    /// Snake-case name (file names, CLI `--kind`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Heuristic => "heuristic",
+            Self::Ensemble => "ensemble",
+            Self::Rarity => "rarity",
+            Self::Hybrid => "hybrid",
+        }
+    }
+    /// Parses [`ScoreKind::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == s)
+    }
+    /// The study's agent name trained on this family's scores at `level`
+    /// (`CQL-H`, `CQL-HS`, …; the hybrid, beyond the study, is `CQL-HY` / `CQL-HYS`).
+    pub fn agent(self, level: Level) -> &'static str {
+        match (self, level) {
+            (Self::Heuristic, Level::Timestep) => "CQL-H",
+            (Self::Heuristic, Level::Scenario) => "CQL-HS",
+            (Self::Ensemble, Level::Timestep) => "CQL-E",
+            (Self::Ensemble, Level::Scenario) => "CQL-ES",
+            (Self::Rarity, Level::Timestep) => "CQL-AR",
+            (Self::Rarity, Level::Scenario) => "CQL-ARS",
+            (Self::Hybrid, Level::Timestep) => "CQL-HY",
+            (Self::Hybrid, Level::Scenario) => "CQL-HYS",
+        }
+    }
+}
+
+/// Timestep (per transition) or scenario level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Level {
+    Timestep,
+    Scenario,
+}
+
+impl Level {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Timestep => "timestep",
+            Self::Scenario => "scenario",
+        }
+    }
+}
+
+/// A transition's score and components.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TimestepRow {
+    pub scenario_id: String,
+    pub t: usize,
+    pub score: f32,
+    /// Values named by [`ScoreSet::timestep_components`].
+    pub components: Vec<f32>,
+}
+
+/// A scenario's score and components.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioRow {
+    pub scenario_id: String,
+    pub score: f32,
+    /// Values named by [`ScoreSet::scenario_components`].
+    pub components: Vec<f32>,
+}
+
+/// One family's scores, timestep rows sorted by (id, t), scenario rows sorted by id.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoreSet {
+    pub kind: ScoreKind,
+    /// The resolved config that made the scores.
+    pub config: serde_json::Value,
+    /// Seed of any randomness involved (`None` when the scores are deterministic without one).
+    pub seed: Option<u64>,
+    /// [`TransitionKeys::fingerprint`] of the keys scored.
+    pub source_fingerprint: String,
+    /// Statistics derived from the data (normalisers, counts), for the record.
+    pub derived: serde_json::Value,
+    pub timestep_components: Vec<String>,
+    pub scenario_components: Vec<String>,
+    pub timestep: Vec<TimestepRow>,
+    pub scenario: Vec<ScenarioRow>,
+}
+
+fn check_finite(v: f32, id: &str, t: Option<usize>, context: &str) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ScoringError::NonFinite {
+            value: v as f64,
+            scenario: id.to_string(),
+            t,
+            context: context.to_string(),
+        })
+    }
+}
+
+impl ScoreSet {
+    /// Sorts the rows by key and checks them: no duplicates, finite scores in [0, 1],
+    /// component counts matching their names, and — when `keys` is given — exactly the
+    /// keys' transitions and scenarios.
+    pub fn finish(mut self, keys: Option<&TransitionKeys>) -> Result<Self> {
+        let ctx = format!("{} scores", self.kind.name());
+        self.timestep
+            .sort_by(|a, b| (&a.scenario_id, a.t).cmp(&(&b.scenario_id, b.t)));
+        self.scenario
+            .sort_by(|a, b| a.scenario_id.cmp(&b.scenario_id));
+        if let Some(w) = self
+            .timestep
+            .windows(2)
+            .find(|w| w[0].scenario_id == w[1].scenario_id && w[0].t == w[1].t)
+        {
+            return Err(ScoringError::DuplicateKey {
+                scenario: w[0].scenario_id.clone(),
+                t: w[0].t,
+                context: ctx,
+            });
+        }
+        if let Some(w) = self
+            .scenario
+            .windows(2)
+            .find(|w| w[0].scenario_id == w[1].scenario_id)
+        {
+            return Err(ScoringError::DuplicateScenario {
+                scenario: w[0].scenario_id.clone(),
+                context: ctx,
+            });
+        }
+        for r in &self.timestep {
+            check_finite(r.score, &r.scenario_id, Some(r.t), &ctx)?;
+            if !(0.0..=1.0).contains(&r.score)
+                || r.components.len() != self.timestep_components.len()
+            {
+                return Err(ScoringError::Shape {
+                    context: ctx,
+                    reason: format!(
+                        "({}, {}): score {} with {} components (expected a score in [0, 1] and {})",
+                        r.scenario_id,
+                        r.t,
+                        r.score,
+                        r.components.len(),
+                        self.timestep_components.len()
+                    ),
+                });
+            }
+        }
+        for r in &self.scenario {
+            check_finite(r.score, &r.scenario_id, None, &ctx)?;
+            if !(0.0..=1.0).contains(&r.score)
+                || r.components.len() != self.scenario_components.len()
+            {
+                return Err(ScoringError::Shape {
+                    context: ctx,
+                    reason: format!(
+                        "{}: score {} with {} components (expected a score in [0, 1] and {})",
+                        r.scenario_id,
+                        r.score,
+                        r.components.len(),
+                        self.scenario_components.len()
+                    ),
+                });
+            }
+        }
+        if let Some(keys) = keys {
+            keys.check_sorted_timestep(
+                self.timestep.iter().map(|r| (r.scenario_id.as_str(), r.t)),
+                &ctx,
+            )?;
+            keys.check_sorted_scenarios(
+                self.scenario.iter().map(|r| r.scenario_id.as_str()),
+                &ctx,
+            )?;
+        }
+        Ok(self)
+    }
+
+    /// Sorts and checks the timestep rows only (before scenario rows are aggregated from
+    /// them): as [`ScoreSet::finish`] for that level, plus exact coverage of `keys`.
+    pub fn finish_timestep(self, keys: &TransitionKeys) -> Result<Self> {
+        let set = Self {
+            scenario: Vec::new(),
+            ..self
+        }
+        .finish(None)?;
+        keys.check_sorted_timestep(
+            set.timestep.iter().map(|r| (r.scenario_id.as_str(), r.t)),
+            &format!("{} scores", set.kind.name()),
+        )?;
+        Ok(set)
+    }
+
+    /// The timestep scores as the sampler takes them.
+    pub fn timestep_scores(&self) -> TimestepScores {
+        self.timestep
+            .iter()
+            .map(|r| ((r.scenario_id.clone(), r.t), r.score))
+            .collect()
+    }
+    /// The scenario scores as the sampler takes them.
+    pub fn scenario_scores(&self) -> ScenarioScores {
+        self.scenario
+            .iter()
+            .map(|r| (r.scenario_id.clone(), r.score))
+            .collect()
+    }
+    /// Timestep rows grouped by scenario, in t order (rows must be sorted, as
+    /// [`ScoreSet::finish`] leaves them).
+    pub fn scenario_timesteps(&self) -> HashMap<&str, &[TimestepRow]> {
+        self.timestep
+            .chunk_by(|a, b| a.scenario_id == b.scenario_id)
+            .map(|c| (c[0].scenario_id.as_str(), c))
+            .collect()
+    }
+}

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# One-time set-up on a fresh machine, sourced by the other scripts (idempotent, safe to re-run).
+# - a project venv at .venv (Python packages the project uses: numpy for the PyTorch reference,
+#   torch==2.13.0 whose bundled libtorch the tch-based learner links against);
+# - LIBTORCH_USE_PYTORCH=1 so torch-sys finds that libtorch, and LD_LIBRARY_PATH for running.
+# Nothing here installs Waymax: users who want the real simulator install `waymo-waymax`
+# from its own repository (see docs/waymax-backend.md).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="$ROOT/.venv"
+TORCH_VERSION="2.13.0"
+
+command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust stable (rustup) first" >&2; exit 1; }
+
+needs_torch() {
+    # Only the crates that train or run networks depend on tch; set up libtorch when one is a member.
+    grep -q '^tch' "$ROOT/Cargo.toml" 2>/dev/null
+}
+
+if needs_torch; then
+    if [ ! -x "$VENV/bin/python" ]; then
+        echo "setup: creating $VENV"
+        python3 -m venv "$VENV"
+    fi
+    if ! "$VENV/bin/python" -c "import torch, sys; import numpy, safetensors; sys.exit(torch.__version__.split('+')[0] != '$TORCH_VERSION')" 2>/dev/null; then
+        echo "setup: installing torch==$TORCH_VERSION into $VENV (once; large download)"
+        "$VENV/bin/pip" install --quiet --disable-pip-version-check "torch==$TORCH_VERSION" numpy safetensors
+    fi
+    export LIBTORCH_USE_PYTORCH=1
+    export PATH="$VENV/bin:$PATH"
+    TORCH_LIB="$("$VENV/bin/python" -c 'import torch, os; print(os.path.join(os.path.dirname(torch.__file__), "lib"))')"
+    export LD_LIBRARY_PATH="$TORCH_LIB${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+fi

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The project's test command (README, CI): set-up, format and lint checks, the whole test suite.
+# Tests that need the real WOMD records and golden vectors read them from ../shared
+# (override with WOMD_SHARED=/path/to/shared) and say SKIPPED when they are absent.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+source scripts/setup.sh
+cargo fmt --all --check
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+cargo test --workspace --no-fail-fast

@@ -1,0 +1,190 @@
+//! Rollout throughput on the real WOMD tf.Example sample (128 objects, 20,000
+//! roadgraph points): reset + 80 steps, SDC on the bicycle model (the golden "smooth"
+//! actions), others on log replay, with all four metrics on every object each step.
+//! Prints scenario-steps/s single-threaded and for a rayon batch, beside the recorded
+//! real-Waymax figure (docs/waymax-semantics.md: 10 scenario-steps/s with overlap +
+//! offroad on all objects, CPU, 2 cores).
+//!
+//! Run: `cargo bench -p sim --bench rollout` (WOMD_SHARED overrides ../shared).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use sim::agents::ScriptedPolicy;
+use sim::convert::{scene_from_scenario, ConvertOptions};
+use sim::dynamics::Action;
+use sim::metrics::MetricSet;
+use sim::rollout::{rollout_batch, rollout_sequential, RolloutConfig};
+use sim::state::Scene;
+
+/// Real Waymax on the same scenario with overlap + offroad, batch 1 and 16.
+const WAYMAX_STEPS_PER_S_METRICS: f64 = 10.0;
+/// Real Waymax without metrics, batch 1.
+const WAYMAX_STEPS_PER_S_NONE_B1: f64 = 66_000.0;
+/// Real Waymax without metrics, batch 16.
+const WAYMAX_STEPS_PER_S_NONE_B16: f64 = 32_000.0;
+const RUNS: usize = 5;
+/// Shortest timed run (s).
+const MIN_RUN_S: f64 = 0.25;
+
+fn shared_dir() -> PathBuf {
+    std::env::var_os("WOMD_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"))
+}
+
+/// The scene of the tf.Example record via the womd decoder, else the golden inputs.
+fn load_scene() -> Option<(Scene, &'static str)> {
+    let shared = shared_dir();
+    let rec = shared.join("data/womd/motion_data_one_example.tfrecord");
+    if rec.exists() {
+        let mut reader = womd::read_scenarios(&[rec], womd::ReadOptions::default());
+        if let Some(Ok((_, s))) = reader.next() {
+            if let Ok(scene) = scene_from_scenario(&s, &ConvertOptions::default()) {
+                return Some((scene, "decoded tf.Example record"));
+            }
+        }
+    }
+    let golden = shared.join("golden/womd_example_log.json");
+    sim::golden::inputs::scene_from_golden_file(&golden)
+        .ok()
+        .map(|s| (s, "golden JSON inputs"))
+}
+
+fn smooth_policy() -> ScriptedPolicy {
+    ScriptedPolicy {
+        actions: (0..80)
+            .map(|k| Action {
+                accel: (1.5 * (0.1 * k as f64).sin()) as f32,
+                curvature: (0.02 * (0.07 * k as f64).cos()) as f32,
+            })
+            .collect(),
+        start_timestep: 10,
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// CPU time of this process so far (s): the sum of its threads' on-CPU time from
+/// `/proc/self/task/*/schedstat` (Linux). `None` where unavailable.
+fn cpu_seconds() -> Option<f64> {
+    let mut total_ns = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let path = task.ok()?.path().join("schedstat");
+        let text = std::fs::read_to_string(path).ok()?;
+        total_ns += text.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(total_ns as f64 * 1e-9)
+}
+
+/// Median scenario-steps per wall second and per CPU second of `RUNS` timed runs of
+/// `f`, which simulates `steps` steps. The per-CPU-second rate is the per-core
+/// throughput, robust to other processes sharing the machine.
+fn measure(steps: usize, mut f: impl FnMut()) -> (f64, Option<f64>) {
+    // Warm-up, which also sizes each run to at least MIN_RUN_S so CPU-time sampling
+    // granularity does not matter.
+    let t0 = Instant::now();
+    f();
+    let reps = ((MIN_RUN_S / t0.elapsed().as_secs_f64().max(1e-9)).ceil() as usize).max(1);
+    let mut wall = Vec::with_capacity(RUNS);
+    let mut cpu = Vec::with_capacity(RUNS);
+    for _ in 0..RUNS {
+        let c0 = cpu_seconds();
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            f();
+        }
+        let n = (steps * reps) as f64;
+        wall.push(n / t0.elapsed().as_secs_f64());
+        if let (Some(c0), Some(c1)) = (c0, cpu_seconds()) {
+            cpu.push(n / (c1 - c0).max(1e-9));
+        }
+    }
+    let cpu = (cpu.len() == RUNS).then(|| median(cpu));
+    (median(wall), cpu)
+}
+
+fn main() {
+    let Some((scene, source)) = load_scene() else {
+        println!(
+            "SKIPPED: no WOMD sample or golden file under {}",
+            shared_dir().display()
+        );
+        return;
+    };
+    let scene = Arc::new(scene);
+    let threads = rayon::current_num_threads();
+    println!(
+        "sim rollout bench: {} objects, {} roadgraph points ({} road-edge candidates), from {source}; rayon threads {threads}",
+        scene.num_objects(),
+        scene.roadgraph.len(),
+        scene.road_edges.num_candidates()
+    );
+    println!(
+        "{:<44} {:>12} {:>14} {:>12}",
+        "configuration", "steps/s", "steps/CPU-s", "vs Waymax"
+    );
+    let cpu_str = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{c:.0}"));
+    let only = |f: fn(&mut MetricSet)| {
+        let mut m = MetricSet::NONE;
+        f(&mut m);
+        m
+    };
+    for (label, metrics, waymax) in [
+        (
+            "all 4 metrics, every object",
+            MetricSet::ALL,
+            [Some(WAYMAX_STEPS_PER_S_METRICS); 2],
+        ),
+        ("offroad only", only(|m| m.offroad = true), [None, None]),
+        ("overlap only", only(|m| m.overlap = true), [None, None]),
+        (
+            "no metrics",
+            MetricSet::NONE,
+            [
+                Some(WAYMAX_STEPS_PER_S_NONE_B1),
+                Some(WAYMAX_STEPS_PER_S_NONE_B16),
+            ],
+        ),
+    ] {
+        let ratio =
+            |v: f64, w: Option<f64>| w.map_or("n/a".to_string(), |w| format!("{:.0}x", v / w));
+        let cfg = RolloutConfig {
+            metrics,
+            ..RolloutConfig::default()
+        };
+        let (single, single_cpu) = measure(cfg.num_steps, || {
+            let mut p = smooth_policy();
+            rollout_sequential(Arc::clone(&scene), &mut p, &cfg).expect("rollout");
+        });
+        println!(
+            "{:<44} {:>12.0} {:>14} {:>12}",
+            format!("batch 1, 1 thread, {label}"),
+            single,
+            cpu_str(single_cpu),
+            ratio(single, waymax[0])
+        );
+        for batch in [16usize, 64] {
+            let scenes: Vec<Arc<Scene>> = (0..batch).map(|_| Arc::clone(&scene)).collect();
+            let (total, total_cpu) = measure(batch * cfg.num_steps, || {
+                let mut p = smooth_policy();
+                rollout_batch(&scenes, &mut p, &cfg).expect("rollout");
+            });
+            println!(
+                "{:<44} {:>12.0} {:>14} {:>12}",
+                format!("batch {batch}, rayon, {label}"),
+                total,
+                cpu_str(total_cpu),
+                ratio(total, if batch == 16 { waymax[1] } else { None })
+            );
+        }
+    }
+    println!("steps/s = wall clock; steps/CPU-s = per-core rate (process CPU time); vs Waymax = wall steps/s over the real-Waymax figure");
+    println!(
+        "real Waymax (docs/waymax-semantics.md, jax 0.10.2, CPU 2 cores): {WAYMAX_STEPS_PER_S_METRICS} scenario-steps/s with overlap + offroad (batch 1 and 16), {WAYMAX_STEPS_PER_S_NONE_B1} / {WAYMAX_STEPS_PER_S_NONE_B16} without metrics (batch 1 / 16)"
+    );
+}

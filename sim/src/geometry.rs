@@ -1,0 +1,124 @@
+//! Float32 geometry shared by the dynamics and the metrics: Waymax's yaw wrap and
+//! box corners, written in the operation order Waymax uses so results agree bit for bit
+//! wherever the transcendental functions do.
+
+/// `f32(π)` = 3.1415927, the constant Waymax's float32 wrap adds and subtracts.
+pub const PI_F32: f32 = std::f32::consts::PI;
+/// `f32(2π)` = 6.2831855.
+pub const TWO_PI_F32: f32 = 2.0 * std::f32::consts::PI;
+
+/// Waymax's `wrap_yaws` in float32: `fmodfloor(h + f32(π), f32(2π)) − f32(π)`.
+///
+/// The floor-mod takes the sign of the divisor: the truncated remainder (exact) is
+/// shifted by `+2π` when it is non-zero and negative, as jax's `%` does. Values already
+/// in range can move by an ulp or two; `wrap_yaw(-1.0) == -1.0` exactly.
+#[inline]
+pub fn wrap_yaw(h: f32) -> f32 {
+    let shifted = h + PI_F32;
+    let mut r = shifted % TWO_PI_F32;
+    if r != 0.0 && r < 0.0 {
+        r += TWO_PI_F32;
+    }
+    r - PI_F32
+}
+
+/// Absolute angular difference in [0, π], for comparing headings across the ±π seam.
+#[inline]
+pub fn angle_diff_abs(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    d.min(std::f64::consts::TAU - d)
+}
+
+/// A 5-DoF box (centre, heading, length along the heading, width across it), float32.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Box2 {
+    pub x: f32,
+    pub y: f32,
+    pub yaw: f32,
+    pub length: f32,
+    pub width: f32,
+}
+
+impl Box2 {
+    /// Corners counter-clockwise from front-right: front-right, front-left, rear-left,
+    /// rear-right (Waymax's `corners_from_bbox`, same operation order).
+    #[inline]
+    pub fn corners(&self) -> [[f32; 2]; 4] {
+        let (s, c) = self.yaw.sin_cos();
+        self.corners_with(c, s)
+    }
+
+    /// [`Box2::corners`] with the heading's cosine and sine already computed.
+    #[inline]
+    pub fn corners_with(&self, c: f32, s: f32) -> [[f32; 2]; 4] {
+        let hl = self.length / 2.0;
+        let hw = self.width / 2.0;
+        let lc = hl * c;
+        let ls = hl * s;
+        let wc = hw * c;
+        let ws = hw * s;
+        [
+            [lc + ws + self.x, ls - wc + self.y],
+            [lc - ws + self.x, ls + wc + self.y],
+            [-lc - ws + self.x, -ls + wc + self.y],
+            [-lc + ws + self.x, -ls - wc + self.y],
+        ]
+    }
+
+    /// Radius of the circumscribed circle (absolute sizes, so padded −1 boxes work too).
+    #[inline]
+    pub fn radius(&self) -> f32 {
+        0.5 * (self.length * self.length + self.width * self.width).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Emulates the wrap in float64 for values where f32 rounding of h+π is exact-free.
+    #[test]
+    fn wrap_matches_hand_values() {
+        assert_eq!(wrap_yaw(-1.0), -1.0);
+        assert_eq!(wrap_yaw(0.0), 0.0);
+        // π itself wraps to −π (the interval is [−π, π)).
+        assert_eq!(wrap_yaw(PI_F32), -PI_F32);
+        // 10.19 rad is 10.19 − 4π ≈ 0.71363 rad.
+        let w = wrap_yaw(10.19);
+        assert!(
+            (w as f64 - (10.19f64 - 4.0 * std::f64::consts::PI)).abs() < 2e-6,
+            "{w}"
+        );
+        let w = wrap_yaw(-4.70);
+        assert!(
+            (w as f64 - (-4.70f64 + 2.0 * std::f64::consts::PI)).abs() < 2e-6,
+            "{w}"
+        );
+        for i in -1000..1000 {
+            let h = i as f32 * 0.013;
+            let w = wrap_yaw(h);
+            assert!((-PI_F32..PI_F32).contains(&w) || w == PI_F32, "{h} -> {w}");
+        }
+    }
+
+    #[test]
+    fn corners_axis_aligned() {
+        let b = Box2 {
+            x: 1.0,
+            y: 2.0,
+            yaw: 0.0,
+            length: 4.0,
+            width: 2.0,
+        };
+        assert_eq!(
+            b.corners(),
+            [[3.0, 1.0], [3.0, 3.0], [-1.0, 3.0], [-1.0, 1.0]]
+        );
+    }
+
+    #[test]
+    fn angle_diff_wraps() {
+        assert!((angle_diff_abs(3.1, -3.1) - (std::f64::consts::TAU - 6.2)).abs() < 1e-12);
+        assert!(angle_diff_abs(0.5, 0.25) - 0.25 < 1e-15);
+    }
+}

@@ -1,0 +1,275 @@
+//! Generator configuration: corpus size, seed, sharding, the event mix and the map-family mix.
+
+use crate::error::{Result, SynthError};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The critical events the generator can inject, at most one per scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Event {
+    /// Mundane scenario, no injected event.
+    None,
+    LeadHardBrake,
+    CutIn,
+    MergeConflict,
+    PedestrianStepOut,
+    RedLightRunner,
+    StalledVehicle,
+}
+
+impl Event {
+    /// Every injectable event (excludes `None`), in the order of the config fields.
+    pub const ALL: [Event; 6] = [
+        Event::LeadHardBrake,
+        Event::CutIn,
+        Event::MergeConflict,
+        Event::PedestrianStepOut,
+        Event::RedLightRunner,
+        Event::StalledVehicle,
+    ];
+
+    /// Snake-case label, as written to `events.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Event::None => "none",
+            Event::LeadHardBrake => "lead_hard_brake",
+            Event::CutIn => "cut_in",
+            Event::MergeConflict => "merge_conflict",
+            Event::PedestrianStepOut => "pedestrian_step_out",
+            Event::RedLightRunner => "red_light_runner",
+            Event::StalledVehicle => "stalled_vehicle",
+        }
+    }
+
+    /// Map families on which the event can be staged.
+    pub fn families(self) -> &'static [Family] {
+        use Family::*;
+        match self {
+            Event::None | Event::LeadHardBrake => &[Straight, Curved, Merge, Intersection],
+            Event::CutIn | Event::StalledVehicle => &[Straight, Curved, Merge],
+            Event::MergeConflict => &[Merge],
+            Event::PedestrianStepOut => &[Straight, Curved, Intersection],
+            Event::RedLightRunner => &[Intersection],
+        }
+    }
+}
+
+/// Procedural map families.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    /// Straight two-way multi-lane surface street.
+    Straight,
+    /// Two-way multi-lane road along a line-arc-line or S-curve.
+    Curved,
+    /// One-way freeway with an on-ramp, acceleration lane and taper.
+    Merge,
+    /// Signalised four-way intersection with stop lines and crosswalks.
+    Intersection,
+}
+
+impl Family {
+    pub const ALL: [Family; 4] = [
+        Family::Straight,
+        Family::Curved,
+        Family::Merge,
+        Family::Intersection,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Straight => "straight",
+            Family::Curved => "curved",
+            Family::Merge => "merge",
+            Family::Intersection => "intersection",
+        }
+    }
+}
+
+/// Probability of each critical event per scenario; the remainder is mundane.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EventMix {
+    pub lead_hard_brake: f64,
+    pub cut_in: f64,
+    pub merge_conflict: f64,
+    pub pedestrian_step_out: f64,
+    pub red_light_runner: f64,
+    pub stalled_vehicle: f64,
+}
+
+impl Default for EventMix {
+    /// 8 % of scenarios hold an event.
+    fn default() -> Self {
+        Self {
+            lead_hard_brake: 0.02,
+            cut_in: 0.015,
+            merge_conflict: 0.01,
+            pedestrian_step_out: 0.012,
+            red_light_runner: 0.01,
+            stalled_vehicle: 0.013,
+        }
+    }
+}
+
+impl EventMix {
+    /// No events at all (a purely mundane corpus).
+    pub fn none() -> Self {
+        Self {
+            lead_hard_brake: 0.0,
+            cut_in: 0.0,
+            merge_conflict: 0.0,
+            pedestrian_step_out: 0.0,
+            red_light_runner: 0.0,
+            stalled_vehicle: 0.0,
+        }
+    }
+    /// Probability of one event.
+    pub fn probability(&self, e: Event) -> f64 {
+        match e {
+            Event::None => 1.0 - self.total(),
+            Event::LeadHardBrake => self.lead_hard_brake,
+            Event::CutIn => self.cut_in,
+            Event::MergeConflict => self.merge_conflict,
+            Event::PedestrianStepOut => self.pedestrian_step_out,
+            Event::RedLightRunner => self.red_light_runner,
+            Event::StalledVehicle => self.stalled_vehicle,
+        }
+    }
+    /// Sum over the injectable events.
+    pub fn total(&self) -> f64 {
+        Event::ALL.iter().map(|e| self.probability(*e)).sum()
+    }
+}
+
+/// Relative weights of the map families (they need not sum to one).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FamilyMix {
+    pub straight: f64,
+    pub curved: f64,
+    pub merge: f64,
+    pub intersection: f64,
+}
+
+impl Default for FamilyMix {
+    fn default() -> Self {
+        Self {
+            straight: 0.25,
+            curved: 0.25,
+            merge: 0.2,
+            intersection: 0.3,
+        }
+    }
+}
+
+impl FamilyMix {
+    pub fn weight(&self, f: Family) -> f64 {
+        match f {
+            Family::Straight => self.straight,
+            Family::Curved => self.curved,
+            Family::Merge => self.merge,
+            Family::Intersection => self.intersection,
+        }
+    }
+}
+
+/// Everything that determines a synthetic corpus; two runs with equal configs write identical bytes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SynthConfig {
+    /// Number of scenarios to write.
+    pub scenarios: usize,
+    /// Master seed; scenario `i` draws from a generator seeded by (seed, i, attempt).
+    pub seed: u64,
+    /// Scenarios per TFRecord shard.
+    pub shard_size: usize,
+    /// Per-scenario probability of each critical event.
+    pub events: EventMix,
+    /// Relative weights of the map families.
+    pub families: FamilyMix,
+    /// Attempts per scenario before generation fails (each rejected expert log costs one).
+    pub max_attempts: usize,
+}
+
+impl Default for SynthConfig {
+    fn default() -> Self {
+        Self {
+            scenarios: 1000,
+            seed: 0,
+            shard_size: 250,
+            events: EventMix::default(),
+            families: FamilyMix::default(),
+            max_attempts: 64,
+        }
+    }
+}
+
+impl SynthConfig {
+    /// Parses a YAML (or JSON) config; `path` only labels errors. Unknown fields are an error.
+    pub fn from_yaml_str(text: &str, path: &Path) -> Result<Self> {
+        let cfg: Self = serde_yaml::from_str(text).map_err(|e| SynthError::ConfigParse {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Cross-field checks: probabilities in [0, 1] summing to at most 1, every event placeable, sizes positive.
+    pub fn validate(&self) -> Result<()> {
+        if self.shard_size == 0 {
+            return Err(SynthError::Config {
+                field: "shard_size",
+                reason: "must be at least 1".into(),
+            });
+        }
+        if self.max_attempts == 0 {
+            return Err(SynthError::Config {
+                field: "max_attempts",
+                reason: "must be at least 1".into(),
+            });
+        }
+        for e in Event::ALL {
+            let p = self.events.probability(e);
+            if !(0.0..=1.0).contains(&p) || !p.is_finite() {
+                return Err(SynthError::Config {
+                    field: "events",
+                    reason: format!("probability of {} is {p}, outside [0, 1]", e.name()),
+                });
+            }
+            if p > 0.0 && !e.families().iter().any(|f| self.families.weight(*f) > 0.0) {
+                return Err(SynthError::NoFamilyForEvent { event: e.name() });
+            }
+        }
+        if self.events.total() > 1.0 + 1e-9 {
+            return Err(SynthError::Config {
+                field: "events",
+                reason: format!("probabilities sum to {} > 1", self.events.total()),
+            });
+        }
+        for f in Family::ALL {
+            let w = self.families.weight(f);
+            if !(w >= 0.0 && w.is_finite()) {
+                return Err(SynthError::Config {
+                    field: "families",
+                    reason: format!("weight of {} is {w}", f.name()),
+                });
+            }
+        }
+        if self.events.probability(Event::None) > 0.0
+            && Family::ALL.iter().all(|f| self.families.weight(*f) <= 0.0)
+        {
+            return Err(SynthError::Config {
+                field: "families",
+                reason: "all family weights are zero".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Number of shards the corpus is split into.
+    pub fn num_shards(&self) -> usize {
+        self.scenarios.div_ceil(self.shard_size).max(1)
+    }
+}

@@ -1,0 +1,162 @@
+//! End-to-end: `orchestrator run-suite` from nothing to the results table, on a tiny
+//! synthetic suite (`tests/suite-tiny.yaml`), and its resumption after a kill.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const AGENTS: [&str; 8] = [
+    "CQL", "CQL+BC", "CQL-H", "CQL-HS", "CQL-E", "CQL-ES", "CQL-AR", "CQL-ARS",
+];
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn suite(work: &Path, results: &Path) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_orchestrator"));
+    cmd.current_dir(root())
+        .arg("run-suite")
+        .arg("--config")
+        .arg(root().join("tests/suite-tiny.yaml"))
+        .arg("--work-dir")
+        .arg(work)
+        .arg("--results-dir")
+        .arg(results)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    cmd
+}
+
+fn split(line: &str) -> Vec<String> {
+    line.split(',').map(str::to_string).collect()
+}
+
+#[test]
+fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (work_a, res_a) = (tmp.path().join("a/runs"), tmp.path().join("a/results"));
+    let status = suite(&work_a, &res_a).status().unwrap();
+    assert!(status.success(), "run-suite failed");
+
+    // The table: published columns, all agents and both protocols, no NaN.
+    let table = std::fs::read_to_string(res_a.join("table.csv")).unwrap();
+    let mut lines = table.lines();
+    let header = split(lines.next().unwrap());
+    let published = std::fs::read_to_string(root().join("results/paper_table.csv")).unwrap();
+    let published_header = split(published.lines().next().unwrap());
+    assert_eq!(
+        header[..published_header.len()],
+        published_header[..],
+        "published columns first, in order"
+    );
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("column {name}"))
+    };
+    let rows: Vec<Vec<String>> = lines.map(split).collect();
+    let present: BTreeSet<(String, String)> = rows
+        .iter()
+        .map(|r| (r[col("agent")].clone(), r[col("protocol")].clone()))
+        .collect();
+    for agent in AGENTS.iter().chain(&["Expert (log)", "Constant velocity"]) {
+        for protocol in ["waymax", "study"] {
+            assert!(
+                present.contains(&(agent.to_string(), protocol.to_string())),
+                "{agent} / {protocol} missing"
+            );
+        }
+    }
+    assert!(!table.to_lowercase().contains("nan"), "no NaN in the table");
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "ragged row {r:?}");
+        assert_eq!(
+            r[col("episodes")],
+            "12",
+            "every agent is evaluated on the same 12 episodes"
+        );
+    }
+    let expert: Vec<&Vec<String>> = rows
+        .iter()
+        .filter(|r| r[col("agent")] == "Expert (log)" && r[col("protocol")] == "waymax")
+        .collect();
+    let rate = |r: &Vec<String>, c: &str| r[col(c)].parse::<f64>().unwrap();
+    assert!(expert
+        .iter()
+        .all(|r| rate(r, "collision_rate_pct") == 0.0 && rate(r, "offroad_rate_pct") == 0.0));
+    for f in [
+        "comparison.csv",
+        "report.md",
+        "episodes.csv",
+        "config.yaml",
+        "safety_bars_study.png",
+        "radar_waymax.png",
+    ] {
+        assert!(res_a.join(f).exists(), "{f} written");
+    }
+
+    // Kill a second run in the middle of training, then run it again.
+    let (work_b, res_b) = (tmp.path().join("b/runs"), tmp.path().join("b/results"));
+    let mut child = suite(&work_b, &res_b).spawn().unwrap();
+    let start = Instant::now();
+    let killed_mid_training = loop {
+        let checkpoints = std::fs::read_dir(&work_b)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with("agents-"))
+            .flat_map(|e| walk(&e.path()))
+            .filter(|p| p.ends_with("checkpoint.safetensors"))
+            .count();
+        if checkpoints >= 3 {
+            child.kill().unwrap();
+            break true;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            assert!(status.success());
+            break false;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(1200),
+            "run-suite took too long"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let _ = child.wait();
+    assert!(
+        killed_mid_training,
+        "the run finished before it could be killed"
+    );
+    assert!(
+        !res_b.join("table.csv").exists(),
+        "the killed run wrote no table"
+    );
+    assert!(
+        suite(&work_b, &res_b).status().unwrap().success(),
+        "resumed run-suite failed"
+    );
+    for f in ["table.csv", "comparison.csv", "episodes.csv"] {
+        let a = std::fs::read_to_string(res_a.join(f)).unwrap();
+        let b = std::fs::read_to_string(res_b.join(f)).unwrap();
+        assert!(
+            a == b,
+            "{f} of the resumed run differs from the uninterrupted run"
+        );
+    }
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
