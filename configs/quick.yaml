@@ -22,7 +22,7 @@ scouts:
 train:
   cql:
     net: { embed_dim: 32, heads: 4, hidden: [128, 128], share_encoder: false }
-    steps: 1500
+    steps: 1200
     batch_size: 256
     actor_lr: 0.0001
     critic_lr: 0.0003

@@ -26,6 +26,36 @@ pub enum Command {
     Synth(SynthArgs),
     /// The whole pipeline for all eight agents: data → features → scores → training → evaluation → table.
     RunSuite(RunSuiteArgs),
+    /// Closed-loop evaluation of trained agents (and the reference rows) on held-out scenarios.
+    Eval(EvalArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Agent run folders written by training (each holds train.json and final.safetensors),
+    /// as NAME=DIR (e.g. CQL-H=runs/smoke/agents-…/CQL-H/seed-0).
+    #[arg(long = "agent", value_name = "NAME=DIR")]
+    pub agents: Vec<String>,
+    /// WOMD Scenario files with the evaluation scenarios.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<String>,
+    /// Evaluate this many scenarios drawn by a seeded sample of the sorted ids (default: all).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// How the other objects move: log_replay (the study's protocol) or idm.
+    #[arg(long, default_value = "log_replay")]
+    pub sim_agents: String,
+    /// Scenario ids whose rollouts are written as MCAP logs and PNG filmstrips.
+    #[arg(long, num_args = 1..)]
+    pub log_episodes: Vec<String>,
+    /// Output folder: per-agent episodes, table.csv, comparison.csv, report.md.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// auto, cpu or cuda.
+    #[arg(long, default_value = "auto")]
+    pub device: String,
 }
 
 #[derive(Debug, Args)]

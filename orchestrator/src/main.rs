@@ -36,7 +36,77 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Sim(cli::SimCommand::CheckGolden(args)) => simcmd::check_golden(&args),
         cli::Command::Synth(args) => synth_cmd(&args),
         cli::Command::RunSuite(args) => run_suite(&args),
+        cli::Command::Eval(args) => eval_cmd(&args),
     }
+}
+
+fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
+    use stages::evaluate::{eval_config, run_agent, run_driver, write_results, RunFacts};
+    let device = learn::device::select(&args.device)?;
+    let files = womd::expand_paths(&args.data)?;
+    let mut ids = std::collections::BTreeSet::new();
+    for item in womd::read_scenarios(&files, womd::ReadOptions::default()) {
+        ids.insert(item?.1.id);
+    }
+    let all: Vec<String> = ids.into_iter().collect();
+    let chosen = eval::sample_ids(&all, args.episodes.unwrap_or(all.len()), args.seed);
+    let scenarios = stages::data::load_scenarios(&files, &chosen.into_iter().collect())?;
+    let section = config::EvalSection {
+        sim_agents: args.sim_agents.clone(),
+        batch_size: 64,
+        bootstrap_resamples: 1000,
+        log_episodes: 0,
+    };
+    if !["log_replay", "idm"].contains(&section.sim_agents.as_str()) {
+        anyhow::bail!("--sim-agents must be log_replay or idm");
+    }
+    let cfg = eval_config(&section, args.seed, &args.log_episodes);
+    let mut records = Vec::new();
+    for (driver, folder) in [
+        (eval::SdcDriver::ExpertLog, "expert_log"),
+        (eval::SdcDriver::ConstantVelocity, "constant_velocity"),
+    ] {
+        records.extend(run_driver(
+            &args.out.join(folder),
+            &scenarios,
+            driver,
+            &cfg,
+        )?);
+    }
+    for spec in &args.agents {
+        let (name, dir) = spec
+            .split_once('=')
+            .with_context(|| format!("--agent {spec}: expected NAME=DIR"))?;
+        let out = args.out.join(stages::train::folder_name(name));
+        records.extend(run_agent(
+            &out,
+            &scenarios,
+            name,
+            std::path::Path::new(dir),
+            &cfg,
+            device,
+        )?);
+    }
+    let published = suite::default_paths("eval", None, None, None).published;
+    let header = format!(
+        "# Evaluation\n\n- {} episodes, sim agents {}, seed {}",
+        scenarios.len(),
+        args.sim_agents,
+        args.seed
+    );
+    write_results(
+        &args.out,
+        &records,
+        &section,
+        args.seed,
+        &published,
+        &RunFacts {
+            header,
+            curves: Vec::new(),
+        },
+    )?;
+    println!("results in {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
 }
 
 fn synth_cmd(args: &cli::SynthArgs) -> anyhow::Result<ExitCode> {

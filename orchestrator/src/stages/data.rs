@@ -30,7 +30,40 @@ pub fn generate(cfg: &synth::SynthConfig, dir: &Path) -> anyhow::Result<synth::S
     let summary = synth::generate(cfg, dir, |p| pb.set_position(p.done as u64))
         .with_context(|| format!("generating the synthetic corpus in {}", dir.display()))?;
     pb.finish();
+    write_action_histograms(&summary, dir)?;
+    std::fs::write(dir.join("report.txt"), synth::report(&summary))?;
     Ok(summary)
+}
+
+/// PNG histograms (log counts) of the expert SDC actions, on the rarity score's bin edges.
+fn write_action_histograms(summary: &synth::SynthSummary, dir: &Path) -> anyhow::Result<()> {
+    let stats = &summary.actions;
+    for (hist, file, label) in [
+        (
+            &stats.accel_histogram,
+            "expert_accel_hist.png",
+            "acceleration (m/s²)",
+        ),
+        (
+            &stats.curvature_histogram,
+            "expert_curvature_hist.png",
+            "curvature (1/m)",
+        ),
+    ] {
+        let bins: Vec<plot::Bin> = hist
+            .edges
+            .windows(2)
+            .zip(&hist.counts)
+            .map(|(e, &c)| plot::Bin {
+                lo: e[0],
+                hi: e[1],
+                count: c as f64,
+            })
+            .collect();
+        let title = format!("Expert SDC {label}, {} transitions", stats.transitions);
+        plot::histogram(&dir.join(file), &title, label, &bins, true)?;
+    }
+    Ok(())
 }
 
 /// The shard files of a synth folder (its `*.tfrecord-*` files).
