@@ -26,8 +26,39 @@ pub enum Command {
     Synth(SynthArgs),
     /// The whole pipeline for all eight agents: data → features → scores → training → evaluation → table.
     RunSuite(RunSuiteArgs),
+    /// Criticality scores (with their report): runs the pipeline up to scoring for a preset or config.
+    Score(ScoreArgs),
     /// Closed-loop evaluation of trained agents (and the reference rows) on held-out scenarios.
     Eval(EvalArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ScoreArgs {
+    /// Score families: heuristic, ensemble, rarity, hybrid (the hybrid brings the other three).
+    #[arg(long, value_delimiter = ',', required_unless_present = "all")]
+    pub kind: Vec<String>,
+    /// Every family.
+    #[arg(long)]
+    pub all: bool,
+    #[command(flatten)]
+    pub suite: SuiteArgs,
+}
+
+/// Which suite config and folders a pipeline command uses.
+#[derive(Debug, Args)]
+pub struct SuiteArgs {
+    /// A preset in configs/ (smoke, quick, paper).
+    #[arg(long, default_value = "smoke")]
+    pub preset: String,
+    /// A config file instead of a preset.
+    #[arg(long, conflicts_with = "preset")]
+    pub config: Option<PathBuf>,
+    /// WOMD Scenario files (files, folders, globs, `name@N`); default: the built-in synthetic corpus.
+    #[arg(long, num_args = 1..)]
+    pub data: Option<Vec<String>>,
+    /// Stage outputs (cache) folder; default runs/<name>.
+    #[arg(long)]
+    pub work_dir: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -37,7 +37,35 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Synth(args) => synth_cmd(&args),
         cli::Command::RunSuite(args) => run_suite(&args),
         cli::Command::Eval(args) => eval_cmd(&args),
+        cli::Command::Score(args) => score_cmd(&args),
     }
+}
+
+fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {
+    let cfg = match &args.suite.config {
+        Some(path) => config::SuiteConfig::from_file(path)?,
+        None => config::preset(&args.suite.preset)?,
+    };
+    let kinds: Vec<scoring::ScoreKind> = if args.all {
+        vec![scoring::ScoreKind::Hybrid]
+    } else {
+        args.kind
+            .iter()
+            .map(|k| {
+                scoring::ScoreKind::from_name(k)
+                    .with_context(|| format!("unknown score kind `{k}`"))
+            })
+            .collect::<anyhow::Result<_>>()?
+    };
+    let paths = suite::default_paths(
+        &cfg.name,
+        args.suite.data.clone(),
+        args.suite.work_dir.clone(),
+        None,
+    );
+    let scores = suite::score_only(&cfg, &paths, &kinds)?;
+    println!("scores and report in {}", scores.dir.display());
+    Ok(ExitCode::SUCCESS)
 }
 
 fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {

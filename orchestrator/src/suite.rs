@@ -13,7 +13,7 @@ use crate::progress;
 use crate::stages::data::{load_scenarios, synth_shards, synth_stage, Index};
 use crate::stages::evaluate::{eval_config, run_agent, run_driver, write_results, RunFacts};
 use crate::stages::featurize::featurize_stage;
-use crate::stages::score::score_stage;
+use crate::stages::score::{score_stage, Scores};
 use crate::stages::train::{folder_name, train_agent, AGENTS};
 use crate::stages::{json, stable_hash};
 
@@ -39,13 +39,18 @@ fn git_revision() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
-    let started = Instant::now();
+/// The stages every command shares: data, index and split, store.
+struct Prepared {
+    index: Index,
+    events_csv: Option<PathBuf>,
+    store_dir: PathBuf,
+    ds: features::store::Dataset,
+}
+
+fn prepare(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<Prepared> {
     std::fs::create_dir_all(&paths.work)
         .with_context(|| format!("creating {}", paths.work.display()))?;
-    let device = learn::device::select(&cfg.train.device)?;
     let work = &paths.work;
-
     let (files, events_csv) = match &paths.data {
         Some(specs) => (womd::expand_paths(specs)?, None),
         None => {
@@ -62,6 +67,48 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         index.eval.len()
     );
     let (store_dir, ds) = featurize_stage(work, &index, &cfg.featurize)?;
+    Ok(Prepared {
+        index,
+        events_csv,
+        store_dir,
+        ds,
+    })
+}
+
+/// The pipeline up to the scores of `kinds` (`orchestrator score`).
+pub fn score_only(
+    cfg: &SuiteConfig,
+    paths: &SuitePaths,
+    kinds: &[scoring::ScoreKind],
+) -> anyhow::Result<Scores> {
+    let device = learn::device::select(&cfg.train.device)?;
+    let p = prepare(cfg, paths)?;
+    let store_key = stable_hash(&["store", &p.store_dir.display().to_string()]);
+    score_stage(
+        &paths.work,
+        &store_key,
+        &p.ds,
+        &p.index,
+        &cfg.scoring,
+        &cfg.scouts,
+        cfg.seed,
+        p.events_csv.as_deref(),
+        device,
+        kinds,
+    )
+}
+
+pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let device = learn::device::select(&cfg.train.device)?;
+    let work = &paths.work;
+    let Prepared {
+        index,
+        events_csv,
+        store_dir,
+        ds,
+    } = prepare(cfg, paths)?;
+
     let store_key = stable_hash(&["store", &store_dir.display().to_string()]);
     let scores = score_stage(
         work,
@@ -73,6 +120,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         cfg.seed,
         events_csv.as_deref(),
         device,
+        &[scoring::ScoreKind::Hybrid],
     )?;
 
     let validation: Vec<usize> = index

@@ -76,7 +76,21 @@ fn scout_predictions(
     ))
 }
 
-/// Computes every score family (skipped when already there) and writes the score report.
+/// The families to compute: the hybrid needs the other three.
+pub fn with_prerequisites(kinds: &[ScoreKind]) -> Vec<ScoreKind> {
+    let all = [
+        ScoreKind::Heuristic,
+        ScoreKind::Ensemble,
+        ScoreKind::Rarity,
+        ScoreKind::Hybrid,
+    ];
+    if kinds.contains(&ScoreKind::Hybrid) {
+        return all.to_vec();
+    }
+    all.into_iter().filter(|k| kinds.contains(k)).collect()
+}
+
+/// Computes the asked score families (skipped when already there) and writes the score report.
 #[allow(clippy::too_many_arguments)]
 pub fn score_stage(
     root: &Path,
@@ -88,30 +102,53 @@ pub fn score_stage(
     seed: u64,
     events_csv: Option<&Path>,
     device: tch::Device,
+    kinds: &[ScoreKind],
 ) -> anyhow::Result<Scores> {
-    let key = stable_hash(&[
-        "score",
-        store_key,
-        &json(cfg)?,
-        &json(scouts)?,
-        &seed.to_string(),
-    ]);
+    let kinds = with_prerequisites(kinds);
+    let names: Vec<&str> = kinds.iter().map(|k| k.name()).collect();
+    let names = names.join("+");
+    let (cfg_json, scouts_json, seed_s) = (json(cfg)?, json(scouts)?, seed.to_string());
+    let mut key_parts = vec!["score", store_key, &cfg_json, &scouts_json, &seed_s];
+    // All four families keep the key they had before families could be chosen.
+    if kinds.len() < 4 {
+        key_parts.push(&names);
+    }
+    let key = stable_hash(&key_parts);
     let dir = stage_dir(root, "scores", &key);
     if is_done(&dir, &key) {
         return Ok(Scores { dir });
     }
     let keys = TransitionKeys::from_dataset(ds)?;
-    let scored_ids: std::collections::BTreeSet<String> =
-        ds.scenarios().iter().map(|e| e.id.clone()).collect();
-    let scenarios = load_scenarios(&index.files, &scored_ids)?;
-    let heuristic = scoring::score_heuristic(scenarios.into_iter().map(Ok), &keys, &cfg.heuristic)?;
-    let (rarity, _histogram) =
-        scoring::score_rarity(&actions_from_dataset(ds)?, &keys, &cfg.rarity)?;
-    let (preds, membership) = scout_predictions(ds, &keys, cfg, scouts, seed, device)?;
-    let ensemble = scoring::score_ensemble(&preds, &keys, Some(&membership), &cfg.ensemble)?;
-    let hybrid = scoring::score_hybrid(&[&heuristic, &ensemble, &rarity], &keys, &cfg.hybrid)?;
-    let sets: [&ScoreSet; 4] = [&heuristic, &ensemble, &rarity, &hybrid];
-    for s in sets {
+    let mut sets: Vec<ScoreSet> = Vec::new();
+    if kinds.contains(&ScoreKind::Heuristic) {
+        let scored_ids: std::collections::BTreeSet<String> =
+            ds.scenarios().iter().map(|e| e.id.clone()).collect();
+        let scenarios = load_scenarios(&index.files, &scored_ids)?;
+        sets.push(scoring::score_heuristic(
+            scenarios.into_iter().map(Ok),
+            &keys,
+            &cfg.heuristic,
+        )?);
+    }
+    if kinds.contains(&ScoreKind::Ensemble) {
+        let (preds, membership) = scout_predictions(ds, &keys, cfg, scouts, seed, device)?;
+        sets.push(scoring::score_ensemble(
+            &preds,
+            &keys,
+            Some(&membership),
+            &cfg.ensemble,
+        )?);
+    }
+    if kinds.contains(&ScoreKind::Rarity) {
+        sets.push(scoring::score_rarity(&actions_from_dataset(ds)?, &keys, &cfg.rarity)?.0);
+    }
+    if kinds.contains(&ScoreKind::Hybrid) {
+        let parts: Vec<&ScoreSet> = sets.iter().collect();
+        let hybrid = scoring::score_hybrid(&parts, &keys, &cfg.hybrid)?;
+        sets.push(hybrid);
+    }
+    let sets: Vec<&ScoreSet> = sets.iter().collect();
+    for s in sets.iter() {
         scoring::write_score_set(s, &dir)
             .with_context(|| format!("writing {} scores", s.kind.name()))?;
     }
@@ -124,6 +161,6 @@ pub fn score_stage(
         &scoring::report::ReportConfig::default(),
     )?;
     scoring::report::write_report(&report, &dir.join("report"), true)?;
-    mark_done(&dir, &key, &(cfg, scouts, seed))?;
+    mark_done(&dir, &key, &(cfg, scouts, seed, names))?;
     Ok(Scores { dir })
 }
