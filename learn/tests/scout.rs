@@ -1,34 +1,15 @@
 //! Scouts learn the expert's actions, and identical scouts agree exactly.
 
-use std::sync::atomic::AtomicBool;
+mod common;
 
-use features::store::{build_store, Dataset, StoreConfig, VecSource};
-use features::testing::road_scene;
+use features::store::Dataset;
 use learn::scout::{predict_transitions, train_scout, Scout};
 use learn::ObsNormalizer;
 use learn::ScoutConfig;
 use tch::Device;
 
 fn dataset(dir: &std::path::Path) -> Dataset {
-    let scenarios = (0..8u64)
-        .map(|k| road_scene(&format!("s{k}"), k, 3 + k as usize, 2, 0))
-        .collect();
-    let train = (0..6).map(|k| format!("s{k}")).collect();
-    let cfg = StoreConfig {
-        train_scenarios: Some(train),
-        ..Default::default()
-    };
-    build_store(
-        dir,
-        &VecSource {
-            units: vec![("u".into(), scenarios)],
-        },
-        &cfg,
-        &|_| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
-    Dataset::open(dir).unwrap()
+    common::road_store(dir, 8, 6)
 }
 
 fn scout_normalizer(ds: &Dataset) -> ObsNormalizer {

@@ -1,36 +1,19 @@
 //! A training run killed in the middle and started again ends with the same weights and
 //! curves as an uninterrupted run; and a short BC-weighted run moves the actor towards the expert.
 
+mod common;
+
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use features::sampler::{Sampler, UniformSampler};
-use features::store::{build_store, Dataset, StoreConfig, VecSource};
-use features::testing::road_scene;
+use features::store::Dataset;
 use learn::train::{train, Outcome, TrainInputs, TrainSpec};
 use learn::{CqlConfig, Result};
 use tch::Device;
 
 fn dataset(dir: &Path) -> Dataset {
-    let scenarios = (0..6u64)
-        .map(|k| road_scene(&format!("scn-{k}"), k, 4 + k as usize, 2, 0))
-        .collect();
-    let train_ids = (0..4).map(|k| format!("scn-{k}")).collect();
-    let cfg = StoreConfig {
-        train_scenarios: Some(train_ids),
-        ..Default::default()
-    };
-    build_store(
-        dir,
-        &VecSource {
-            units: vec![("u".into(), scenarios)],
-        },
-        &cfg,
-        &|_| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
-    Dataset::open(dir).unwrap()
+    common::road_store(dir, 6, 4)
 }
 
 fn spec(steps: u64) -> TrainSpec {

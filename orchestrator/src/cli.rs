@@ -131,21 +131,11 @@ pub struct SynthArgs {
 
 #[derive(Debug, Args)]
 pub struct RunSuiteArgs {
-    /// A preset in configs/ (smoke, quick, paper).
-    #[arg(long, default_value = "smoke")]
-    pub preset: String,
-    /// A config file instead of a preset.
-    #[arg(long, conflicts_with = "preset")]
-    pub config: Option<PathBuf>,
-    /// WOMD Scenario files (files, folders, globs, `name@N`); default: the built-in synthetic corpus.
-    #[arg(long, num_args = 1..)]
-    pub data: Option<Vec<String>>,
+    #[command(flatten)]
+    pub suite: SuiteArgs,
     /// Training seeds per agent (overrides the preset).
     #[arg(long)]
     pub seeds: Option<usize>,
-    /// Stage outputs (cache) folder; default runs/<name>.
-    #[arg(long)]
-    pub work_dir: Option<PathBuf>,
     /// Results folder; default results/<name>.
     #[arg(long)]
     pub results_dir: Option<PathBuf>,

@@ -41,11 +41,16 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// The suite config a pipeline command names: a file, or a preset in configs/.
+fn load_config(args: &cli::SuiteArgs) -> anyhow::Result<config::SuiteConfig> {
+    match &args.config {
+        Some(path) => config::SuiteConfig::from_file(path),
+        None => config::preset(&args.preset),
+    }
+}
+
 fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {
-    let cfg = match &args.suite.config {
-        Some(path) => config::SuiteConfig::from_file(path)?,
-        None => config::preset(&args.suite.preset)?,
-    };
+    let cfg = load_config(&args.suite)?;
     let kinds: Vec<scoring::ScoreKind> = if args.all {
         vec![scoring::ScoreKind::Hybrid]
     } else {
@@ -156,18 +161,15 @@ fn synth_cmd(args: &cli::SynthArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn run_suite(args: &cli::RunSuiteArgs) -> anyhow::Result<ExitCode> {
-    let mut cfg = match &args.config {
-        Some(path) => config::SuiteConfig::from_file(path)?,
-        None => config::preset(&args.preset)?,
-    };
+    let mut cfg = load_config(&args.suite)?;
     if let Some(seeds) = args.seeds {
         cfg.seeds = seeds;
         cfg.validate()?;
     }
     let paths = suite::default_paths(
         &cfg.name,
-        args.data.clone(),
-        args.work_dir.clone(),
+        args.suite.data.clone(),
+        args.suite.work_dir.clone(),
         args.results_dir.clone(),
     );
     suite::run(&cfg, &paths)?;
