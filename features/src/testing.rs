@@ -258,3 +258,35 @@ pub fn road_scene(
     );
     b.build()
 }
+
+/// `rel` under the shared data directory (`$WOMD_SHARED`, else `../shared` beside the
+/// workspace), or `None` after printing a `SKIPPED` line when it is absent. Tests of every
+/// crate locate the real WOMD records and golden files through this one function.
+pub fn shared_file(rel: &str) -> Option<std::path::PathBuf> {
+    let root = std::env::var_os("WOMD_SHARED")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared")
+        });
+    let path = root.join(rel);
+    if path.exists() {
+        Some(path)
+    } else {
+        println!("SKIPPED: {rel} not found at {}", path.display());
+        None
+    }
+}
+
+/// Every scenario of a file (panics on a read error: for tests).
+pub fn read_all(path: &std::path::Path) -> Vec<Scenario> {
+    womd::read_scenarios(&[path.to_path_buf()], womd::ReadOptions::default())
+        .map(|r| r.unwrap_or_else(|e| panic!("{}: {e}", path.display())).1)
+        .collect()
+}
+
+/// The single scenario of a one-record file (panics otherwise: for tests).
+pub fn read_one(path: &std::path::Path) -> Scenario {
+    let mut all = read_all(path);
+    assert_eq!(all.len(), 1, "{}", path.display());
+    all.remove(0)
+}

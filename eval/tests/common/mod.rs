@@ -1,35 +1,14 @@
 //! Shared test helpers: hand-built scenes with a straight road and locating `../shared`.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-
+#[allow(unused_imports)]
+pub use features::testing::{read_all, shared_file};
 use features::testing::{Pose, SceneBuilder};
-use womd::{FeatureKind, MapFeature, ObjectType, ReadOptions, Scenario};
+use womd::{FeatureKind, MapFeature, ObjectType, Scenario};
 
 pub const T: usize = 91;
 pub const X0: f64 = 1000.0;
 pub const Y0: f64 = 2000.0;
-
-/// `rel` under the shared directory, or `None` after printing a SKIPPED line when absent.
-pub fn shared_file(rel: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("WOMD_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    let path = root.join(rel);
-    if path.exists() {
-        Some(path)
-    } else {
-        println!("SKIPPED: {rel} not found at {}", path.display());
-        None
-    }
-}
-
-/// Every scenario of a file.
-pub fn read_all(path: &std::path::Path) -> Vec<Scenario> {
-    womd::read_scenarios(&[path.to_path_buf()], ReadOptions::default())
-        .map(|r| r.unwrap().1)
-        .collect()
-}
 
 /// SDC poses from a function of the step.
 pub fn poses(f: impl Fn(usize) -> Pose) -> Vec<Option<Pose>> {

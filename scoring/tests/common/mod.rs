@@ -2,34 +2,10 @@
 
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-
+#[allow(unused_imports)]
+pub use features::testing::{read_one, shared_file};
 use features::testing::{Pose, SceneBuilder};
-use womd::{read_scenarios, FeatureKind, MapFeature, ObjectType, ReadOptions, Scenario};
-
-/// `rel` under the shared directory (`$WOMD_SHARED`, else `../shared` beside the
-/// workspace), or `None` after printing a SKIPPED line when absent.
-pub fn shared_file(rel: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("WOMD_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    let path = root.join(rel);
-    if path.exists() {
-        Some(path)
-    } else {
-        println!("SKIPPED: {rel} not found at {}", path.display());
-        None
-    }
-}
-
-/// The single scenario of a one-record file.
-pub fn read_one(path: &std::path::Path) -> Scenario {
-    let mut all: Vec<Scenario> = read_scenarios(&[path.to_path_buf()], ReadOptions::default())
-        .map(|r| r.unwrap().1)
-        .collect();
-    assert_eq!(all.len(), 1, "{}", path.display());
-    all.remove(0)
-}
+use womd::{FeatureKind, MapFeature, ObjectType, Scenario};
 
 /// Adds a road-edge polyline (boundary type) to a scenario.
 pub fn add_road_edge(s: &mut Scenario, id: i64, pts: &[[f64; 2]]) {
