@@ -218,6 +218,37 @@ pub struct ProtocolResult {
     pub steps: StepFlags,
 }
 
+/// What a protocol found in one episode, before it becomes the nine table values.
+pub(crate) struct Findings {
+    pub collision: bool,
+    pub offroad: bool,
+    pub red_light: bool,
+    pub progression: Option<f64>,
+    pub dist_to_goal: Option<f64>,
+    /// Per-step distances to the logged route (their mean is route adherence).
+    pub deviations: Vec<f64>,
+    pub jerk_seed: kinematics::JerkSeed,
+}
+
+impl Findings {
+    /// The nine metrics, in the table's order; the kinematic ones come from the episode itself.
+    pub(crate) fn into_result(self, ep: &EpisodeView, steps: StepFlags) -> ProtocolResult {
+        let d = &self.deviations;
+        let mut values: MetricValues = [None; 9];
+        values[Metric::CollisionRate.index()] = flag(self.collision);
+        values[Metric::OffroadRate.index()] = flag(self.offroad);
+        values[Metric::SuccessRate.index()] = flag(!self.collision && !self.offroad);
+        values[Metric::Progression.index()] = self.progression;
+        values[Metric::DistToGoal.index()] = self.dist_to_goal;
+        values[Metric::RouteAdherence.index()] =
+            (!d.is_empty()).then(|| d.iter().sum::<f64>() / d.len() as f64);
+        values[Metric::MaxJerk.index()] = kinematics::max_abs_jerk(ep, self.jerk_seed);
+        values[Metric::MaxLatAccel.index()] = kinematics::max_abs_lat_accel(ep);
+        values[Metric::RedLightViolation.index()] = flag(self.red_light);
+        ProtocolResult { values, steps }
+    }
+}
+
 pub(crate) fn flag(b: bool) -> Option<f64> {
     Some(if b { 1.0 } else { 0.0 })
 }

@@ -12,8 +12,8 @@ use std::collections::HashMap;
 use sim::geometry::Box2;
 use sim::metrics::overlap::has_overlap;
 
-use super::kinematics::{max_abs_jerk, max_abs_lat_accel, JerkSeed};
-use super::{flag, speed, xy, EpisodeView, Metric, MetricValues, ProtocolResult, StepFlags};
+use super::kinematics::JerkSeed;
+use super::{speed, xy, EpisodeView, Findings, ProtocolResult, StepFlags};
 use crate::geom::{dist, point_segment, unit};
 use crate::grid::GridIndex;
 
@@ -234,18 +234,14 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
             }
         })
         .collect();
-    let route_adherence =
-        (!deviations.is_empty()).then(|| deviations.iter().sum::<f64>() / deviations.len() as f64);
-
-    let mut values: MetricValues = [None; 9];
-    values[Metric::CollisionRate.index()] = flag(collision);
-    values[Metric::OffroadRate.index()] = flag(offroad);
-    values[Metric::SuccessRate.index()] = flag(!collision && !offroad);
-    values[Metric::Progression.index()] = progression;
-    values[Metric::DistToGoal.index()] = dist_to_goal;
-    values[Metric::RouteAdherence.index()] = route_adherence;
-    values[Metric::MaxJerk.index()] = max_abs_jerk(ep, JerkSeed::Zero);
-    values[Metric::MaxLatAccel.index()] = max_abs_lat_accel(ep);
-    values[Metric::RedLightViolation.index()] = flag(red);
-    ProtocolResult { values, steps }
+    Findings {
+        collision,
+        offroad,
+        red_light: red,
+        progression,
+        dist_to_goal,
+        deviations,
+        jerk_seed: JerkSeed::Zero,
+    }
+    .into_result(ep, steps)
 }

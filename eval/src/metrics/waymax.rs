@@ -7,8 +7,8 @@
 use sim::metrics::overlap::{has_overlap_prepared, PreparedBox};
 use sim::metrics::roadgraph::is_offroad;
 
-use super::kinematics::{max_abs_jerk, max_abs_lat_accel, JerkSeed};
-use super::{flag, xy, EpisodeView, Metric, MetricValues, ProtocolResult, StepFlags};
+use super::kinematics::JerkSeed;
+use super::{xy, EpisodeView, Findings, ProtocolResult, StepFlags};
 use crate::geom::{dist, project, unit};
 
 /// Distance (m) from the SDC centre to a lane's (or its predecessor's) centreline within
@@ -129,18 +129,14 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
         .iter()
         .filter_map(|&p| project(p, path).map(|q| q.distance))
         .collect();
-    let route_adherence =
-        (!deviations.is_empty()).then(|| deviations.iter().sum::<f64>() / deviations.len() as f64);
-
-    let mut values: MetricValues = [None; 9];
-    values[Metric::CollisionRate.index()] = flag(collision);
-    values[Metric::OffroadRate.index()] = flag(offroad);
-    values[Metric::SuccessRate.index()] = flag(!collision && !offroad);
-    values[Metric::Progression.index()] = progression;
-    values[Metric::DistToGoal.index()] = dist_to_goal;
-    values[Metric::RouteAdherence.index()] = route_adherence;
-    values[Metric::MaxJerk.index()] = max_abs_jerk(ep, JerkSeed::FromLog);
-    values[Metric::MaxLatAccel.index()] = max_abs_lat_accel(ep);
-    values[Metric::RedLightViolation.index()] = flag(red);
-    ProtocolResult { values, steps }
+    Findings {
+        collision,
+        offroad,
+        red_light: red,
+        progression,
+        dist_to_goal,
+        deviations,
+        jerk_seed: JerkSeed::FromLog,
+    }
+    .into_result(ep, steps)
 }
