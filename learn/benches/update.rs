@@ -1,9 +1,10 @@
 //! CQL updates per second in tch against the PyTorch reference of the same network and update
 //! (`learn/reference/cql_reference.py bench`), same preset, batch size and thread count, in one run.
 //!
-//!     cargo bench -p learn --bench update [-- PRESET BATCH UPDATES]
+//!     cargo bench -p learn --bench update [-- PRESET BATCH UPDATES ROUNDS]
 //!
-//! Defaults: preset `paper`, batch 512, 10 timed updates after 2 warm-up updates.
+//! Defaults: preset `paper`, batch 512, 3 rounds of 10 timed updates after 2 warm-up updates;
+//! the rounds alternate between tch and PyTorch and the best round of each is compared.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -20,12 +21,13 @@ fn main() {
     let preset = args.first().cloned().unwrap_or_else(|| "paper".into());
     let batch: i64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(512);
     let updates: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10);
+    let rounds: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(3);
     let device = learn::device::select("auto").expect("device");
     let mut config = CqlConfig::preset(&preset).expect("preset");
     config.batch_size = batch as usize;
     let shape = ObsShape::default();
     println!(
-        "preset {preset}, batch {batch}, {updates} timed updates, device {}",
+        "preset {preset}, batch {batch}, {rounds} rounds of {updates} timed updates, device {}",
         learn::device::describe(device)
     );
 
@@ -35,58 +37,150 @@ fn main() {
     for _ in 0..2 {
         agent.update(&data).expect("update");
     }
-    sync(device);
-    let start = Instant::now();
-    for _ in 0..updates {
-        agent.update(&data).expect("update");
-    }
-    sync(device);
-    let tch_rate = updates as f64 / start.elapsed().as_secs_f64();
-    println!("tch:     {tch_rate:8.2} updates/s");
-
-    if device != Device::Cpu {
+    let reference = (device == Device::Cpu).then(|| Reference::new(&config));
+    if reference.is_none() {
         println!("PyTorch reference: CPU only; compare on a CPU run");
-        return;
     }
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .canonicalize()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .to_path_buf();
-    let python = std::env::var_os("LEARN_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join(".venv/bin/python"));
-    let cfg_path = std::env::temp_dir().join(format!("learn-bench-{}.json", std::process::id()));
-    std::fs::write(&cfg_path, serde_json::to_string(&config).unwrap()).unwrap();
-    let out = Command::new(&python)
-        .arg(root.join("learn/reference/cql_reference.py"))
-        .args(["bench", "--config"])
-        .arg(&cfg_path)
-        .args([
-            "--batch-size",
-            &batch.to_string(),
-            "--updates",
-            &updates.to_string(),
-        ])
-        .env("OMP_NUM_THREADS", tch::get_num_threads().to_string())
-        .output();
-    let _ = std::fs::remove_file(&cfg_path);
-    match out {
-        Ok(o) if o.status.success() => {
-            let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("reference output");
-            let py_rate = v["updates_per_s"].as_f64().unwrap();
-            println!(
-                "PyTorch: {py_rate:8.2} updates/s (torch {}, {} threads)",
-                v["torch"], v["threads"]
-            );
-            println!("ratio tch / PyTorch: {:.2}", tch_rate / py_rate);
+    // Rounds alternate between the two so that both see the same machine load; the best
+    // round of each is the figure least disturbed by other processes.
+    // Per CPU-second (process CPU time, all threads) is the figure to read on a shared machine.
+    let (mut best_tch, mut best_py) = (Rates::default(), Rates::default());
+    for round in 0..rounds {
+        sync(device);
+        let (start, cpu_start) = (Instant::now(), process_cpu_seconds());
+        for _ in 0..updates {
+            agent.update(&data).expect("update");
         }
-        Ok(o) => println!(
-            "PyTorch reference failed: {}",
-            String::from_utf8_lossy(&o.stderr)
-        ),
-        Err(e) => println!("PyTorch reference not run ({}): {e}", python.display()),
+        sync(device);
+        let tch = Rates {
+            wall: updates as f64 / start.elapsed().as_secs_f64(),
+            cpu: updates as f64 / (process_cpu_seconds() - cpu_start),
+        };
+        best_tch = best_tch.best(tch);
+        match reference.as_ref().map(|r| r.run(batch, updates)) {
+            Some(Ok(py)) => {
+                best_py = best_py.best(py);
+                println!(
+                    "round {round}: tch {}, PyTorch {}, ratio {:.2} wall, {:.2} CPU",
+                    tch.show(),
+                    py.show(),
+                    tch.wall / py.wall,
+                    tch.cpu / py.cpu
+                );
+            }
+            Some(Err(e)) => println!(
+                "round {round}: tch {}; PyTorch reference failed: {e}",
+                tch.show()
+            ),
+            None => println!("round {round}: tch {}", tch.show()),
+        }
+    }
+    println!("tch (best round):     {}", best_tch.show());
+    if best_py.wall > 0.0 {
+        let threads = reference.as_ref().map(|r| r.describe()).unwrap_or_default();
+        println!("PyTorch (best round): {} ({threads})", best_py.show());
+        println!(
+            "ratio tch / PyTorch: {:.2} (wall), {:.2} (per CPU-second)",
+            best_tch.wall / best_py.wall,
+            best_tch.cpu / best_py.cpu
+        );
+    }
+}
+
+/// Updates per wall second and per CPU-second of the process.
+#[derive(Debug, Clone, Copy, Default)]
+struct Rates {
+    wall: f64,
+    cpu: f64,
+}
+
+impl Rates {
+    fn best(self, other: Rates) -> Rates {
+        Rates {
+            wall: self.wall.max(other.wall),
+            cpu: self.cpu.max(other.cpu),
+        }
+    }
+    fn show(&self) -> String {
+        format!("{:7.2} updates/s ({:7.2} per CPU-s)", self.wall, self.cpu)
+    }
+}
+
+fn process_cpu_seconds() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the valid pointer it is given.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// The PyTorch reference's own bench loop, run in a subprocess with the same config and threads.
+struct Reference {
+    python: PathBuf,
+    script: PathBuf,
+    config_path: PathBuf,
+    described: std::cell::RefCell<String>,
+}
+
+impl Reference {
+    fn new(config: &CqlConfig) -> Self {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .canonicalize()
+            .unwrap()
+            .parent()
+            .unwrap()
+            .to_path_buf();
+        let python = std::env::var_os("LEARN_PYTHON")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root.join(".venv/bin/python"));
+        let config_path =
+            std::env::temp_dir().join(format!("learn-bench-{}.json", std::process::id()));
+        std::fs::write(&config_path, serde_json::to_string(config).unwrap()).unwrap();
+        Self {
+            python,
+            script: root.join("learn/reference/cql_reference.py"),
+            config_path,
+            described: Default::default(),
+        }
+    }
+
+    fn run(&self, batch: i64, updates: usize) -> Result<Rates, String> {
+        let out = Command::new(&self.python)
+            .arg(&self.script)
+            .args(["bench", "--config"])
+            .arg(&self.config_path)
+            .args([
+                "--batch-size",
+                &batch.to_string(),
+                "--updates",
+                &updates.to_string(),
+            ])
+            .env("OMP_NUM_THREADS", tch::get_num_threads().to_string())
+            .output()
+            .map_err(|e| format!("{} not run: {e}", self.python.display()))?;
+        if !out.status.success() {
+            return Err(String::from_utf8_lossy(&out.stderr).into_owned());
+        }
+        let v: serde_json::Value =
+            serde_json::from_slice(&out.stdout).map_err(|e| format!("reference output: {e}"))?;
+        let wall = v["updates_per_s"].as_f64().ok_or("no updates_per_s")?;
+        let cpu = v["updates_per_cpu_s"]
+            .as_f64()
+            .ok_or("no updates_per_cpu_s")?;
+        *self.described.borrow_mut() = format!("torch {}, {} threads", v["torch"], v["threads"]);
+        Ok(Rates { wall, cpu })
+    }
+
+    fn describe(&self) -> String {
+        self.described.borrow().clone()
+    }
+}
+
+impl Drop for Reference {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.config_path);
     }
 }
 

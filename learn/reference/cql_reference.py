@@ -211,12 +211,12 @@ def cmd_bench(args):
     batch, uniform, gaussian = random_batch(args.batch_size, cfg["num_sampled_actions"])
     for _ in range(args.warmup):
         agent.update(batch, uniform, gaussian)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     for _ in range(args.updates):
         agent.update(batch, uniform, gaussian)
-    elapsed = time.perf_counter() - start
-    print(json.dumps({"updates_per_s": args.updates / elapsed, "threads": torch.get_num_threads(),
-                      "torch": torch.__version__}))
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    print(json.dumps({"updates_per_s": args.updates / elapsed, "updates_per_cpu_s": args.updates / cpu,
+                      "threads": torch.get_num_threads(), "torch": torch.__version__}))
 
 
 def main():

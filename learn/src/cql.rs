@@ -168,9 +168,6 @@ impl Cql {
     pub fn update_with_noise(&mut self, batch: &Batch, noise: &UpdateNoise) -> Result<StepLog> {
         let cfg = &self.config;
         let lambda = cfg.bc_lambda(self.step);
-        let b = batch.obs.batch_size();
-        let n = cfg.num_sampled_actions;
-
         // Each state is encoded once; every action is evaluated on that encoding.
         let enc = self.critic.encoder.forward(&batch.obs);
         let policy = match &self.actor.encoder {
@@ -190,8 +187,7 @@ impl Cql {
         let jitter = &noise.gaussian * &self.half * cfg.policy_noise;
         let centred = self.clip_to_box(&(policy.detach().unsqueeze(1) + jitter));
         let sampled = Tensor::cat(&[uniform, centred], 1);
-        let enc_rep = enc.unsqueeze(1).expand([b, 2 * n, enc.size()[1]], false);
-        let (s1, s2) = self.critic.q(&enc_rep, &sampled);
+        let (s1, s2) = self.critic.q_many(&enc, &sampled);
         let cql_loss = ((s1.logsumexp([1i64].as_slice(), false) - &q1).mean(Kind::Float)
             + (s2.logsumexp([1i64].as_slice(), false) - &q2).mean(Kind::Float))
             * cfg.alpha;

@@ -8,9 +8,6 @@ use crate::batch::Obs;
 use crate::config::{NetConfig, ObsShape};
 use crate::layers::{LayerNorm, Linear};
 
-/// Logit given to padded keys; finite so that a fully padded row stays finite (it is zeroed after).
-const MASKED_LOGIT: f64 = -1e9;
-
 /// Multi-head attention of one query vector over a padded token set.
 #[derive(Debug)]
 pub struct CrossAttention {
@@ -48,12 +45,24 @@ impl CrossAttention {
             .forward(tokens)
             .view([b, n, self.heads, dh])
             .transpose(1, 2);
-        let logits = q.matmul(&k.transpose(-2, -1)) / (dh as f64).sqrt();
-        let padded = mask.eq(0.0).view([b, 1, 1, n]);
-        let weights = logits
-            .masked_fill(&padded, MASKED_LOGIT)
-            .softmax(-1, Kind::Float);
-        let ctx = weights.matmul(&v).view([b, d]);
+        // A row with no valid key would make the softmax NaN: such a row attends to every
+        // key instead, and the encoder zeroes its output afterwards.
+        let valid = mask.gt(0.0);
+        let any_valid = valid.any_dim(1, true);
+        let attend = valid
+            .logical_or(&any_valid.logical_not())
+            .view([b, 1, 1, n]);
+        let ctx = Tensor::scaled_dot_product_attention(
+            &q,
+            &k,
+            &v,
+            Some(&attend),
+            0.0,
+            false,
+            None,
+            false,
+        )
+        .reshape([b, d]);
         self.out.forward(&ctx)
     }
 }
@@ -113,5 +122,99 @@ impl StateEncoder {
             .forward(&self.attention.forward(&query, &tokens, &mask))
             * any_valid;
         Tensor::cat(&[ego, attended, goal_summary, tl], 1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::nn::VarStore;
+    use tch::Device;
+
+    fn attention() -> (VarStore, CrossAttention) {
+        tch::manual_seed(3);
+        let vs = VarStore::new(Device::Cpu);
+        let att = CrossAttention::new(vs.root() / "att", 8, 2);
+        (vs, att)
+    }
+
+    /// Softmax attention written out for one row and one head at a time, with plain loops
+    /// over keys: the fused kernel must agree with it on valid keys only.
+    #[test]
+    fn attention_matches_an_explicit_softmax_over_valid_keys() {
+        let (_vs, att) = attention();
+        let opts = (Kind::Float, Device::Cpu);
+        let query = Tensor::randn([3, 8], opts);
+        let tokens = Tensor::randn([3, 5, 8], opts);
+        let mask =
+            Tensor::from_slice(&[1f32, 0., 1., 1., 0., 1., 1., 1., 1., 1., 0., 0., 0., 1., 0.])
+                .view([3, 5]);
+        let got = tch::no_grad(|| att.forward(&query, &tokens, &mask));
+        let q = att.q.forward(&query);
+        let k = att.k.forward(&tokens);
+        let v = att.v.forward(&tokens);
+        let mut ctx = vec![0f32; 3 * 8];
+        for b in 0..3i64 {
+            for h in 0..2i64 {
+                let cols = h * 4..h * 4 + 4;
+                let dot = |j: i64| -> f64 {
+                    cols.clone()
+                        .map(|c| q.double_value(&[b, c]) * k.double_value(&[b, j, c]))
+                        .sum::<f64>()
+                        / 2.0
+                };
+                let valid: Vec<i64> = (0..5)
+                    .filter(|&j| mask.double_value(&[b, j]) > 0.0)
+                    .collect();
+                let logits: Vec<f64> = valid.iter().map(|&j| dot(j)).collect();
+                let top = logits.iter().cloned().fold(f64::MIN, f64::max);
+                let z: f64 = logits.iter().map(|l| (l - top).exp()).sum();
+                for c in cols.clone() {
+                    let mut acc = 0.0;
+                    for (&j, l) in valid.iter().zip(&logits) {
+                        acc += (l - top).exp() / z * v.double_value(&[b, j, c]);
+                    }
+                    ctx[(b * 8 + c) as usize] = acc as f32;
+                }
+            }
+        }
+        let want = tch::no_grad(|| att.out.forward(&Tensor::from_slice(&ctx).view([3, 8])));
+        let diff = (&got - &want).abs().max().double_value(&[]);
+        assert!(diff < 1e-5, "max difference {diff}");
+    }
+
+    #[test]
+    fn a_fully_padded_row_gives_a_finite_zero_attention_and_finite_gradients() {
+        let vs = VarStore::new(Device::Cpu);
+        let shape = ObsShape::default();
+        let net = NetConfig {
+            embed_dim: 8,
+            heads: 2,
+            hidden: vec![16],
+            share_encoder: false,
+        };
+        let encoder = StateEncoder::new(vs.root() / "enc", &shape, &net);
+        let batch = crate::Batch::random(4, &shape, Device::Cpu);
+        // Row 1 has no valid agent and no valid lane; row 3 has no valid goal either.
+        for row in [1i64, 3] {
+            let _ = batch.obs.agents_mask.get(row).fill_(0.0);
+            let _ = batch.obs.map_mask.get(row).fill_(0.0);
+        }
+        let _ = batch.obs.goal_mask.get(3).fill_(0.0);
+        let out = encoder.forward(&batch.obs);
+        assert_eq!(out.size(), vec![4, 32]);
+        assert!(bool::try_from(out.isfinite().all()).unwrap());
+        for row in [1i64, 3] {
+            let attended = out.get(row).narrow(0, 8, 8);
+            assert_eq!(attended.abs().max().double_value(&[]), 0.0, "row {row}");
+        }
+        out.square().sum(Kind::Float).backward();
+        for (name, p) in vs.variables() {
+            let g = p.grad();
+            assert!(
+                bool::try_from(g.isfinite().all()).unwrap(),
+                "gradient of {name}"
+            );
+        }
     }
 }

@@ -80,14 +80,78 @@ impl Mlp {
         }
     }
     pub fn forward(&self, x: &Tensor) -> Tensor {
-        let mut h = x.shallow_clone();
-        for (lin, ln) in &self.layers {
-            h = lin.forward(&h);
+        let (first, _) = &self.layers[0];
+        self.forward_from_first(first.forward(x))
+    }
+
+    /// The MLP of `concat(shared[b], item[b, k])` for K items per row, [B, D] and [B, K, E]
+    /// → [B, K, out], without materialising the K copies of `shared`: the first layer's
+    /// weight is split by input columns, so its `shared` part is one product per row.
+    /// Equal to `forward` on the concatenation up to float rounding.
+    pub fn forward_shared_first(&self, shared: &Tensor, item: &Tensor) -> Tensor {
+        let (first, _) = &self.layers[0];
+        let d = shared.size()[1];
+        let e = item.size()[2];
+        let w_shared = first.weight.narrow(1, 0, d);
+        let w_item = first.weight.narrow(1, d, e);
+        let per_row = shared.linear(&w_shared, Some(&first.bias)).unsqueeze(1);
+        self.forward_from_first(item.linear(&w_item, None::<Tensor>) + per_row)
+    }
+
+    /// The rest of the MLP from the first layer's pre-activation.
+    fn forward_from_first(&self, pre: Tensor) -> Tensor {
+        let mut h = pre;
+        for (i, (lin, ln)) in self.layers.iter().enumerate() {
+            if i > 0 {
+                h = lin.forward(&h);
+            }
             if let Some(ln) = ln {
                 h = ln.forward(&h);
             }
             h = h.relu();
         }
         self.out.forward(&h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::nn::VarStore;
+    use tch::{Device, Kind};
+
+    #[test]
+    fn shared_first_layer_equals_the_mlp_of_the_concatenation() {
+        tch::manual_seed(5);
+        let vs = VarStore::new(Device::Cpu);
+        let mlp = Mlp::new(vs.root() / "m", 6 + 2, &[16, 8], 1, false);
+        let opts = (Kind::Float, Device::Cpu);
+        let shared = Tensor::randn([4, 6], opts);
+        let items = Tensor::randn([4, 3, 2], opts);
+        let concat = Tensor::cat(
+            &[
+                shared.unsqueeze(1).expand([4, 3, 6], false),
+                items.shallow_clone(),
+            ],
+            -1,
+        );
+        let want = mlp.forward(&concat);
+        let got = mlp.forward_shared_first(&shared, &items);
+        assert_eq!(got.size(), vec![4, 3, 1]);
+        let diff = (&got - &want).abs().max().double_value(&[]);
+        assert!(diff < 1e-5, "max difference {diff}");
+        // And the gradients of the first layer's weight agree.
+        let grad_of = |y: Tensor| {
+            let w = &mlp.layers[0].0.weight;
+            let mut g = w.grad();
+            if g.defined() {
+                let _ = g.zero_();
+            }
+            y.sum(Kind::Float).backward();
+            w.grad().copy()
+        };
+        let g_want = grad_of(mlp.forward(&concat));
+        let g_got = grad_of(mlp.forward_shared_first(&shared, &items));
+        assert!((&g_got - &g_want).abs().max().double_value(&[]) < 1e-5);
     }
 }

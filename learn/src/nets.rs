@@ -66,12 +66,23 @@ impl Critic {
             half: half_width(p.device()),
         }
     }
-    /// Both Q values for encodings [..., 4D] and actions [..., 2] → ([...], [...]).
+    /// Both Q values for encodings [B, 4D] and one action each [B, 2] → ([B], [B]).
     pub fn q(&self, encoding: &Tensor, action: &Tensor) -> (Tensor, Tensor) {
-        let x = Tensor::cat(&[encoding, &(action / &self.half)], -1);
+        let (q1, q2) = self.q_many(encoding, &action.unsqueeze(1));
+        (q1.squeeze_dim(1), q2.squeeze_dim(1))
+    }
+
+    /// Both Q values of K actions per state, encodings [B, 4D] and actions [B, K, 2] →
+    /// ([B, K], [B, K]); each encoding enters the first layer once, not K times.
+    pub fn q_many(&self, encoding: &Tensor, actions: &Tensor) -> (Tensor, Tensor) {
+        let scaled = actions / &self.half;
         (
-            self.q1.forward(&x).squeeze_dim(-1),
-            self.q2.forward(&x).squeeze_dim(-1),
+            self.q1
+                .forward_shared_first(encoding, &scaled)
+                .squeeze_dim(-1),
+            self.q2
+                .forward_shared_first(encoding, &scaled)
+                .squeeze_dim(-1),
         )
     }
 }
