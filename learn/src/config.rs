@@ -74,6 +74,13 @@ pub struct CqlConfig {
     pub bc: bool,
     pub bc_lambda_start: f64,
     pub bc_ramp_steps: u64,
+    /// Float16 autocast with dynamic loss scaling when training on CUDA (ignored on the CPU).
+    #[serde(default = "mixed_precision_default")]
+    pub mixed_precision: bool,
+}
+
+fn mixed_precision_default() -> bool {
+    true
 }
 
 impl CqlConfig {
@@ -100,6 +107,7 @@ impl CqlConfig {
             bc: true,
             bc_lambda_start: 0.01,
             bc_ramp_steps: 200_000,
+            mixed_precision: true,
         }
     }
     /// The study body's values (`paper-text`).

@@ -11,6 +11,7 @@ use serde::Serialize;
 use tch::nn::VarStore;
 use tch::{Device, Kind, Tensor};
 
+use crate::amp::LossScaler;
 use crate::batch::{Batch, Obs};
 use crate::config::{CqlConfig, ObsShape};
 use crate::error::{LearnError, Result};
@@ -83,6 +84,8 @@ pub struct Cql {
     pub normalizer: ObsNormalizer,
     /// Updates done so far.
     pub step: u64,
+    /// Loss scale for float16 training; inert unless mixed precision runs on CUDA.
+    pub scaler: LossScaler,
 }
 
 fn named_trainables(vs: &VarStore) -> Vec<(String, Tensor)> {
@@ -120,6 +123,7 @@ impl Cql {
         );
         Ok(Self {
             half: half_width(device),
+            scaler: LossScaler::new(config.mixed_precision && device.is_cuda()),
             config,
             shape,
             seed,
@@ -168,49 +172,65 @@ impl Cql {
     pub fn update_with_noise(&mut self, batch: &Batch, noise: &UpdateNoise) -> Result<StepLog> {
         let cfg = &self.config;
         let lambda = cfg.bc_lambda(self.step);
-        // Each state is encoded once; every action is evaluated on that encoding.
-        let enc = self.critic.encoder.forward(&batch.obs);
-        let policy = match &self.actor.encoder {
-            Some(own) => self.actor.act_encoded(&own.forward(&batch.obs)),
-            None => self.actor.act_encoded(&enc.detach()),
-        };
-        let target_q = tch::no_grad(|| {
-            let next_action = self.actor.act(&batch.next_obs, &self.critic.encoder);
-            let next_enc = self.target.encoder.forward(&batch.next_obs);
-            let (t1, t2) = self.target.q(&next_enc, &next_action);
-            &batch.reward + (1.0 - &batch.done) * t1.minimum(&t2) * cfg.gamma
-        });
-        let (q1, q2) = self.critic.q(&enc, &batch.action);
-        let td_loss = mse(&q1, &target_q) + mse(&q2, &target_q);
+        // Autocast (float16 matmuls) acts on CUDA only; losses are formed in float32.
+        let amp = self.scaler.active;
 
-        let uniform = &noise.uniform * &self.half;
-        let jitter = &noise.gaussian * &self.half * cfg.policy_noise;
-        let centred = self.clip_to_box(&(policy.detach().unsqueeze(1) + jitter));
-        let sampled = Tensor::cat(&[uniform, centred], 1);
-        let (s1, s2) = self.critic.q_many(&enc, &sampled);
-        let cql_loss = ((s1.logsumexp([1i64].as_slice(), false) - &q1).mean(Kind::Float)
-            + (s2.logsumexp([1i64].as_slice(), false) - &q2).mean(Kind::Float))
-            * cfg.alpha;
+        // Each state is encoded once; every action is evaluated on that encoding.
+        let (enc, policy, q1, q2, td_loss, cql_loss) = tch::autocast(amp, || {
+            let enc = self.critic.encoder.forward(&batch.obs);
+            let policy = match &self.actor.encoder {
+                Some(own) => self.actor.act_encoded(&own.forward(&batch.obs)),
+                None => self.actor.act_encoded(&enc.detach()),
+            };
+            let target_q = tch::no_grad(|| {
+                let next_action = self.actor.act(&batch.next_obs, &self.critic.encoder);
+                let next_enc = self.target.encoder.forward(&batch.next_obs);
+                let (t1, t2) = self.target.q(&next_enc, &next_action);
+                &batch.reward + (1.0 - &batch.done) * t1.minimum(&t2) * cfg.gamma
+            });
+            let (q1, q2) = self.critic.q(&enc, &batch.action);
+            let td_loss = mse(&q1, &target_q) + mse(&q2, &target_q);
+
+            let uniform = &noise.uniform * &self.half;
+            let jitter = &noise.gaussian * &self.half * cfg.policy_noise;
+            let centred = self.clip_to_box(&(policy.detach().unsqueeze(1) + jitter));
+            let sampled = Tensor::cat(&[uniform, centred], 1);
+            let (s1, s2) = self.critic.q_many(&enc, &sampled);
+            let cql_loss = ((s1.logsumexp([1i64].as_slice(), false) - &q1).mean(Kind::Float)
+                + (s2.logsumexp([1i64].as_slice(), false) - &q2).mean(Kind::Float))
+                * cfg.alpha;
+            (enc, policy, q1, q2, td_loss, cql_loss)
+        });
         let critic_loss = &td_loss + &cql_loss;
         self.critic_opt.zero_grad();
-        critic_loss.backward();
+        self.scaler.scale_loss(&critic_loss).backward();
+        let critic_overflow = self.scaler.unscale(&self.critic_opt.gradients());
         let critic_grad_norm = self.critic_opt.clip_grad_norm(cfg.grad_clip_norm);
-        self.critic_opt.step();
+        if !critic_overflow {
+            self.critic_opt.step();
+        }
 
         // The actor is judged by the freshly updated Q heads on the same (detached) encoding.
-        let (p1, p2) = self.critic.q(&enc.detach(), &policy);
-        let q_policy = p1.minimum(&p2).mean(Kind::Float);
-        let bc_mse = mse(&(&policy / &self.half), &(&batch.action / &self.half));
-        let actor_loss = if cfg.bc {
-            -&q_policy * lambda + &bc_mse * (1.0 - lambda)
-        } else {
-            -&q_policy
-        };
+        let (q_policy, bc_mse, actor_loss) = tch::autocast(amp, || {
+            let (p1, p2) = self.critic.q(&enc.detach(), &policy);
+            let q_policy = p1.minimum(&p2).mean(Kind::Float);
+            let bc_mse = mse(&(&policy / &self.half), &(&batch.action / &self.half));
+            let actor_loss = if cfg.bc {
+                -&q_policy * lambda + &bc_mse * (1.0 - lambda)
+            } else {
+                -&q_policy
+            };
+            (q_policy, bc_mse, actor_loss)
+        });
         self.actor_opt.zero_grad();
-        actor_loss.backward();
+        self.scaler.scale_loss(&actor_loss).backward();
+        let actor_overflow = self.scaler.unscale(&self.actor_opt.gradients());
         let actor_grad_norm = self.actor_opt.clip_grad_norm(cfg.grad_clip_norm);
-        self.actor_opt.step();
+        if !actor_overflow {
+            self.actor_opt.step();
+        }
         self.critic_opt.zero_grad();
+        self.scaler.update(critic_overflow || actor_overflow);
 
         self.polyak();
         let log = StepLog {
@@ -268,6 +288,7 @@ impl Cql {
             Tensor::from_slice(&[self.step as i64]),
         ));
         out.extend(self.normalizer.tensors());
+        out.extend(self.scaler.state_tensors());
         out
     }
 
@@ -322,6 +343,7 @@ impl Cql {
         self.critic_opt
             .load_state("optim.critic", &mut get)
             .map_err(err)?;
+        self.scaler.load_state(&mut get);
         let step = get("train.step").ok_or_else(|| err("missing `train.step`".into()))?;
         self.step = step.int64_value(&[0]) as u64;
         let (mean, std) = (get("norm.mean"), get("norm.std"));

@@ -3,6 +3,7 @@
 //! featurizer's samplers; output: safetensors checkpoints, training curves and predictions.
 //! This is the only crate that links libtorch.
 
+pub mod amp;
 pub mod batch;
 pub mod config;
 pub mod cql;

@@ -1,7 +1,7 @@
 //! The deterministic tanh actor and the double critic on one shared encoder (method.md §8).
 
 use tch::nn::Path;
-use tch::{Device, Tensor};
+use tch::{Device, Kind, Tensor};
 
 use crate::batch::Obs;
 use crate::config::{NetConfig, ObsShape, ACTION_HALF_WIDTH};
@@ -35,7 +35,8 @@ impl Actor {
     }
     /// Action from an encoding [B, 4D] → [B, 2] in physical units.
     pub fn act_encoded(&self, encoding: &Tensor) -> Tensor {
-        self.head.forward(encoding).tanh() * &self.half
+        // Float32 out of the head whatever autocast computed it in.
+        self.head.forward(encoding).to_kind(Kind::Float).tanh() * &self.half
     }
     /// Action from an observation; a shared-encoder actor uses the critic's encoder, detached.
     pub fn act(&self, obs: &Obs, critic_encoder: &StateEncoder) -> Tensor {
@@ -79,10 +80,12 @@ impl Critic {
         (
             self.q1
                 .forward_shared_first(encoding, &scaled)
-                .squeeze_dim(-1),
+                .squeeze_dim(-1)
+                .to_kind(Kind::Float),
             self.q2
                 .forward_shared_first(encoding, &scaled)
-                .squeeze_dim(-1),
+                .squeeze_dim(-1)
+                .to_kind(Kind::Float),
         )
     }
 }

@@ -45,14 +45,18 @@ impl AdamW {
         }
     }
 
-    /// Scales gradients so their global L2 norm is at most `max_norm`; returns the norm before.
-    pub fn clip_grad_norm(&mut self, max_norm: f64) -> f64 {
-        let grads: Vec<Tensor> = self
-            .params
+    /// The parameters' current gradients (those that have one).
+    pub fn gradients(&self) -> Vec<Tensor> {
+        self.params
             .iter()
             .map(|(_, p)| p.grad())
             .filter(|g| g.defined())
-            .collect();
+            .collect()
+    }
+
+    /// Scales gradients so their global L2 norm is at most `max_norm`; returns the norm before.
+    pub fn clip_grad_norm(&mut self, max_norm: f64) -> f64 {
+        let grads = self.gradients();
         if grads.is_empty() {
             return 0.0;
         }
