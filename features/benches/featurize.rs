@@ -7,7 +7,6 @@
 
 use std::collections::HashMap;
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -19,26 +18,13 @@ use features::sampler::{
 use features::store::{build_store, Dataset, StoreConfig, VecSource};
 use features::testing::road_scene;
 use features::transitions::featurize_scenario;
-use womd::{read_scenarios, ReadOptions, Scenario};
+use womd::Scenario;
 
 const BATCH: usize = 512;
 
 fn real_scenario() -> Option<Scenario> {
-    let root = std::env::var_os("WOMD_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    let path = root.join("data/womd/motion_data_one_scenario.tfrecord");
-    if !path.exists() {
-        println!(
-            "SKIPPED: real WOMD scenario not found at {}",
-            path.display()
-        );
-        return None;
-    }
-    read_scenarios(&[path], ReadOptions::default())
-        .next()?
-        .ok()
-        .map(|r| r.1)
+    features::testing::shared_file("data/womd/motion_data_one_scenario.tfrecord")
+        .map(|path| features::testing::read_one(&path))
 }
 
 /// Transitions per second featurizing `s` repeatedly on this thread for about `secs`.

@@ -9,7 +9,6 @@
 //! time from `/proc/thread-self/schedstat` (wall time on a shared machine is noisier).
 
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
@@ -17,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use scoring::heuristic::{score_scenario, HeuristicConfig};
 use scoring::rarity::actions_from_scenario;
 use scoring::*;
-use womd::{read_scenarios, ReadOptions, Scenario};
+use womd::Scenario;
 
 /// This thread's on-CPU nanoseconds (falls back to wall time where schedstat is missing).
 fn cpu_ns() -> u64 {
@@ -43,21 +42,8 @@ fn per_call<F: FnMut()>(secs: f64, mut f: F) -> f64 {
 }
 
 fn real_scenario() -> Option<Scenario> {
-    let root = std::env::var_os("WOMD_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    let path = root.join("data/womd/motion_data_one_scenario.tfrecord");
-    if !path.exists() {
-        println!(
-            "SKIPPED: real WOMD scenario not found at {}",
-            path.display()
-        );
-        return None;
-    }
-    read_scenarios(&[path], ReadOptions::default())
-        .next()?
-        .ok()
-        .map(|r| r.1)
+    features::testing::shared_file("data/womd/motion_data_one_scenario.tfrecord")
+        .map(|path| features::testing::read_one(&path))
 }
 
 fn heuristic_line(label: &str, scenarios: &[Scenario]) {
