@@ -37,7 +37,7 @@ pub const EXAMPLE_FUTURE_STEPS: usize = 80;
 /// Traffic-light slots per step in a tf.Example.
 pub const EXAMPLE_SIGNAL_SLOTS: usize = 16;
 /// WOMD's step length, used only to fill timestamps of steps no object is valid at.
-const STEP_SECONDS: f64 = 0.1;
+pub(crate) const STEP_SECONDS: f64 = 0.1;
 
 const TIME_GROUPS: [(&str, usize); 3] = [
     ("past", EXAMPLE_PAST_STEPS),
@@ -125,8 +125,16 @@ pub fn decode_record(
     }
 }
 
-/// Decodes a `Scenario` proto payload.
+/// Decodes a `Scenario` proto payload with the schema-specific wire decoder
+/// ([`crate::scenario_wire`]), the default.
 pub fn decode_scenario_proto(bytes: &[u8], loc: &RecordLocation) -> Result<Scenario> {
+    crate::scenario_wire::decode_scenario_wire(bytes, loc)
+}
+
+/// Decodes a `Scenario` proto payload through prost's message tree and
+/// [`scenario_from_proto`]: the reference the wire decoder is tested against, and the
+/// baseline of the decode benchmark. Same result, same error kinds.
+pub fn decode_scenario_prost(bytes: &[u8], loc: &RecordLocation) -> Result<Scenario> {
     let p =
         proto::Scenario::decode(bytes).map_err(|source| protobuf_error(loc, "Scenario", source))?;
     scenario_from_proto(p, loc)
@@ -149,11 +157,15 @@ fn protobuf_error(
         record: loc.index,
         offset: loc.offset,
         kind,
-        source,
+        source: source.into(),
     }
 }
 
-fn invalid(loc: &RecordLocation, field: impl Into<String>, detail: impl Into<String>) -> WomdError {
+pub(crate) fn invalid(
+    loc: &RecordLocation,
+    field: impl Into<String>,
+    detail: impl Into<String>,
+) -> WomdError {
     WomdError::InvalidField {
         path: loc.path.clone(),
         record: loc.index,
@@ -163,7 +175,12 @@ fn invalid(loc: &RecordLocation, field: impl Into<String>, detail: impl Into<Str
     }
 }
 
-fn index_in(loc: &RecordLocation, field: &str, v: Option<i32>, len: usize) -> Result<usize> {
+pub(crate) fn index_in(
+    loc: &RecordLocation,
+    field: &str,
+    v: Option<i32>,
+    len: usize,
+) -> Result<usize> {
     let v = v.ok_or_else(|| invalid(loc, field, "missing"))?;
     usize::try_from(v)
         .ok()
@@ -293,14 +310,14 @@ fn objects_from_tracks(tracks: &[proto::Track], t: usize, loc: &RecordLocation) 
 }
 
 /// Collects signal observations `(step, lane, state, stop point)` into `[L, T]` arrays.
-struct SignalBuilder {
-    num_steps: usize,
+pub(crate) struct SignalBuilder {
+    pub(crate) num_steps: usize,
     slot: HashMap<i64, usize>,
-    signals: Signals,
+    pub(crate) signals: Signals,
 }
 
 impl SignalBuilder {
-    fn new(num_steps: usize) -> Self {
+    pub(crate) fn new(num_steps: usize) -> Self {
         Self {
             num_steps,
             slot: HashMap::new(),
@@ -311,7 +328,7 @@ impl SignalBuilder {
         }
     }
 
-    fn observe(&mut self, step: usize, lane: i64, state: SignalState, stop: [f64; 3]) {
+    pub(crate) fn observe(&mut self, step: usize, lane: i64, state: SignalState, stop: [f64; 3]) {
         let t = self.num_steps;
         let s = &mut self.signals;
         let k = *self.slot.entry(lane).or_insert_with(|| {

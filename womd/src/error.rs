@@ -24,6 +24,17 @@ impl std::fmt::Display for FramePart {
     }
 }
 
+/// Why a payload's protobuf bytes did not decode: from prost (tf.Example, and the
+/// reference Scenario path), or from the schema-specific Scenario decoder, which
+/// names the field path.
+#[derive(Debug, thiserror::Error)]
+pub enum ProtobufError {
+    #[error(transparent)]
+    Prost(#[from] prost::DecodeError),
+    #[error(transparent)]
+    Wire(#[from] crate::wire::WireError),
+}
+
 /// Errors of reading, decoding and writing WOMD files.
 #[derive(Debug, thiserror::Error)]
 pub enum WomdError {
@@ -76,7 +87,7 @@ pub enum WomdError {
         offset: u64,
         kind: &'static str,
         #[source]
-        source: prost::DecodeError,
+        source: ProtobufError,
     },
 
     #[error(

@@ -5,7 +5,8 @@
 //! - [`tfrecord`]: framing with CRC checks, streaming reader, writer.
 //! - [`shards`]: file / directory / glob / `name@N` expansion.
 //! - [`proto`]: the Scenario and tf.Example messages (hand-written prost).
-//! - [`decode`]: payload bytes → [`Scenario`].
+//! - [`decode`]: payload bytes → [`Scenario`]; [`scenario_wire`] is the default
+//!   Scenario decoder (straight from the wire into columns), prost the reference.
 //! - [`write`](mod@write): [`Scenario`] → proto bytes → TFRecord.
 //! - [`reader`]: [`read_scenarios`] over many files, with skip-corrupt reports.
 //! - [`summary`]: what `inspect` prints.
@@ -15,14 +16,15 @@ pub mod error;
 pub mod proto;
 pub mod reader;
 pub mod scenario;
+pub mod scenario_wire;
 pub mod shards;
 pub mod summary;
 pub mod tfrecord;
-mod wire;
+pub mod wire;
 pub mod write;
 
 pub use decode::{decode_record, PayloadChoice};
-pub use error::{Result, WomdError};
+pub use error::{ProtobufError, Result, WomdError};
 pub use reader::{read_scenarios, FileReport, ReadOptions, ScenarioReader};
 pub use scenario::*;
 pub use shards::expand_paths;
