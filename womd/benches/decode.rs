@@ -1,7 +1,11 @@
-//! Decode throughput on the real WOMD records, single thread, against two ceilings
-//! measured in the same run: `memcpy` of the record bytes, and `fs::read` of the file
-//! (page cache). Run: `cargo bench -p womd --bench decode`.
-//! Skips with a message when the shared records are absent.
+//! Decode throughput on the real WOMD records, single thread, in scenarios/s and MB/s
+//! per core, each as a ratio to the ceiling measured in the same run: `memcpy` of the
+//! record file's bytes (and `fs::read` of the file from the page cache beside it).
+//! Scenario record: framing + CRCs, prost's message tree alone, the prost reference
+//! path (tree + conversion), the default wire decoder, and the reader end to end.
+//! tf.Example record: prost, prost + conversion, reader end to end.
+//! Run: `cargo bench -p womd --bench decode`. Skips with a message when the shared
+//! records are absent.
 
 use std::hint::black_box;
 use std::io::Cursor;
@@ -88,7 +92,7 @@ fn bench_file(path: &Path) {
         while r.read_next(&mut buf).expect("frame").is_some() {}
         black_box(&buf);
     });
-    let t_prost = time(|| match kind {
+    let t_prost_tree = time(|| match kind {
         womd::Payload::Scenario => {
             black_box(proto::Scenario::decode(black_box(&payload[..])).expect("decode"));
         }
@@ -96,32 +100,57 @@ fn bench_file(path: &Path) {
             black_box(proto::Example::decode(black_box(&payload[..])).expect("decode"));
         }
     });
-    let t_decode = time(|| {
-        let s = decode::decode_record(black_box(&payload), &loc, womd::PayloadChoice::Auto);
-        black_box(s.expect("decode"));
-    });
     let files = [path.to_path_buf()];
     let t_full = time(|| {
         for item in read_scenarios(&files, ReadOptions::default()) {
             black_box(item.expect("scenario"));
         }
     });
-
-    println!(
-        "{:<44} {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "stage", "wall ms", "cpu ms", "MB/s", "rec/s", "÷memcpy"
-    );
-    for (name, t) in [
+    let mut rows = vec![
         ("memcpy of the file bytes (ceiling)", t_copy),
         ("fs::read of the file (page cache)", t_read),
         ("framing + both CRC32C checks (memory)", t_frame),
         ("open + framing + CRC from the file", t_frame_file),
-        ("prost decode of the payload", t_prost),
-        ("payload → columnar Scenario (prost+convert)", t_decode),
-        ("read_scenarios: file → Scenario (all)", t_full),
-    ] {
+    ];
+    match kind {
+        womd::Payload::Scenario => {
+            let t_prost = time(|| {
+                black_box(
+                    decode::decode_scenario_prost(black_box(&payload), &loc).expect("decode"),
+                );
+            });
+            let t_wire = time(|| {
+                black_box(
+                    decode::decode_scenario_proto(black_box(&payload), &loc).expect("decode"),
+                );
+            });
+            rows.extend([
+                ("prost message tree only (no columns)", t_prost_tree),
+                ("prost tree + conversion (reference)", t_prost),
+                ("wire decoder → columns (default)", t_wire),
+                ("read_scenarios: file → Scenario (wire)", t_full),
+            ]);
+        }
+        womd::Payload::TfExample => {
+            let t_decode = time(|| {
+                let s = decode::decode_tf_example(black_box(&payload), &loc);
+                black_box(s.expect("decode"));
+            });
+            rows.extend([
+                ("prost message tree only (no columns)", t_prost_tree),
+                ("tf.Example: prost tree + conversion", t_decode),
+                ("read_scenarios: file → Scenario (all)", t_full),
+            ]);
+        }
+    }
+
+    println!(
+        "{:<42} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "stage (1 thread)", "wall ms", "cpu ms", "MB/s", "scen/s", "÷memcpy"
+    );
+    for (name, t) in rows {
         println!(
-            "{:<44} {:>9.3} {:>9.3} {:>9.1} {:>9.1} {:>9.4}",
+            "{:<42} {:>9.3} {:>9.3} {:>9.1} {:>9.1} {:>9.4}",
             name,
             t.wall * 1e3,
             t.cpu.map_or(f64::NAN, |c| c * 1e3),
@@ -131,7 +160,7 @@ fn bench_file(path: &Path) {
         );
     }
     println!(
-        "end-to-end ÷ memcpy = {:.4}; end-to-end ÷ fs::read = {:.3} (MB/s, rec/s, ratios from on-CPU time)",
+        "end-to-end ÷ memcpy = {:.4}; end-to-end ÷ fs::read = {:.3} (MB/s, scen/s, ratios from on-CPU time; MB = file bytes)",
         t_copy.best() / t_full.best(),
         t_read.best() / t_full.best()
     );

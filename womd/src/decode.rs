@@ -313,6 +313,9 @@ fn objects_from_tracks(tracks: &[proto::Track], t: usize, loc: &RecordLocation) 
 pub(crate) struct SignalBuilder {
     pub(crate) num_steps: usize,
     slot: HashMap<i64, usize>,
+    /// Slot of the previous observation: lanes tend to come in the same order every
+    /// step, so the next one is usually the slot after it (checked before hashing).
+    last: usize,
     pub(crate) signals: Signals,
 }
 
@@ -321,6 +324,7 @@ impl SignalBuilder {
         Self {
             num_steps,
             slot: HashMap::new(),
+            last: usize::MAX,
             signals: Signals {
                 num_steps,
                 ..Signals::default()
@@ -331,13 +335,19 @@ impl SignalBuilder {
     pub(crate) fn observe(&mut self, step: usize, lane: i64, state: SignalState, stop: [f64; 3]) {
         let t = self.num_steps;
         let s = &mut self.signals;
-        let k = *self.slot.entry(lane).or_insert_with(|| {
-            s.lane_ids.push(lane);
-            s.state.extend(std::iter::repeat_n(SignalState::Unknown, t));
-            s.stop_point.extend(std::iter::repeat_n([0.0; 3], t));
-            s.valid.extend(std::iter::repeat_n(false, t));
-            s.lane_ids.len() - 1
-        });
+        let next = self.last.wrapping_add(1);
+        let guess = if next < s.lane_ids.len() { next } else { 0 };
+        let k = match s.lane_ids.get(guess) {
+            Some(&l) if l == lane => guess,
+            _ => *self.slot.entry(lane).or_insert_with(|| {
+                s.lane_ids.push(lane);
+                s.state.extend(std::iter::repeat_n(SignalState::Unknown, t));
+                s.stop_point.extend(std::iter::repeat_n([0.0; 3], t));
+                s.valid.extend(std::iter::repeat_n(false, t));
+                s.lane_ids.len() - 1
+            }),
+        };
+        self.last = k;
         let i = k * t + step;
         s.state[i] = state;
         s.stop_point[i] = stop;

@@ -111,6 +111,9 @@ const STOP_SIGN: &Known = &[
 ];
 const POLYGON: &Known = &[(1, "polygon", "length-delimited")];
 
+/// Canonical `MapPoint` body: three keyed doubles.
+const POINT_LEN: usize = 27;
+
 /// Bytes of one canonically encoded `MapPoint` field (key, length, three keyed doubles):
 /// used only to size point vectors.
 const POINT_FIELD_BYTES: usize = 29;
@@ -298,8 +301,10 @@ fn decode(bytes: &[u8], loc: &RecordLocation) -> std::result::Result<Scenario, F
         (n, _) => n,
     };
     let mut deferred = Deferred::default();
-    // Each state takes at least 2 bytes, so a hostile count cannot reserve more than the payload backs.
-    let mut objects = Objects::with_capacity(a, t, (a * t).min(bytes.len() / 2));
+    // Each state takes at least 2 bytes: a count the payload cannot back is an error
+    // for sure, so no columns are reserved for it (a hostile count reserves nothing).
+    let states = a.checked_mul(t).filter(|&n| n <= bytes.len() / 2);
+    let mut objects = Objects::zeroed(a, t, states.unwrap_or(0));
     let mut signals = SignalBuilder::new(t);
     if top.dynamic_map_states > t {
         let n = top.dynamic_map_states;
@@ -407,24 +412,91 @@ fn decode(bytes: &[u8], loc: &RecordLocation) -> std::result::Result<Scenario, F
 }
 
 impl Objects {
-    fn with_capacity(a: usize, t: usize, n: usize) -> Self {
+    /// Columns of `n` zeroed entries (`n` is `a * t`, or 0 when the payload cannot back them).
+    fn zeroed(a: usize, t: usize, n: usize) -> Self {
         Self {
             num_objects: a,
             num_steps: t,
             id: Vec::with_capacity(a),
             object_type: Vec::with_capacity(a),
-            x: Vec::with_capacity(n),
-            y: Vec::with_capacity(n),
-            z: Vec::with_capacity(n),
-            yaw: Vec::with_capacity(n),
-            length: Vec::with_capacity(n),
-            width: Vec::with_capacity(n),
-            height: Vec::with_capacity(n),
-            vel_x: Vec::with_capacity(n),
-            vel_y: Vec::with_capacity(n),
-            valid: Vec::with_capacity(n),
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![0.0; n],
+            yaw: vec![0.0; n],
+            length: vec![0.0; n],
+            width: vec![0.0; n],
+            height: vec![0.0; n],
+            vel_x: vec![0.0; n],
+            vel_y: vec![0.0; n],
+            valid: vec![false; n],
         }
     }
+
+    /// The `t` entries of object `i` in every column (empty when not reserved).
+    fn rows(&mut self, i: usize, t: usize) -> Rows<'_> {
+        let r = i * t..(i + 1) * t;
+        let r = if r.end <= self.x.len() { r } else { 0..0 };
+        Rows {
+            x: &mut self.x[r.clone()],
+            y: &mut self.y[r.clone()],
+            z: &mut self.z[r.clone()],
+            yaw: &mut self.yaw[r.clone()],
+            length: &mut self.length[r.clone()],
+            width: &mut self.width[r.clone()],
+            height: &mut self.height[r.clone()],
+            vel_x: &mut self.vel_x[r.clone()],
+            vel_y: &mut self.vel_y[r.clone()],
+            valid: &mut self.valid[r],
+        }
+    }
+}
+
+/// One object's slice of every per-step column.
+struct Rows<'c> {
+    x: &'c mut [f64],
+    y: &'c mut [f64],
+    z: &'c mut [f64],
+    yaw: &'c mut [f32],
+    length: &'c mut [f32],
+    width: &'c mut [f32],
+    height: &'c mut [f32],
+    vel_x: &'c mut [f32],
+    vel_y: &'c mut [f32],
+    valid: &'c mut [bool],
+}
+
+impl Rows<'_> {
+    /// Writes step `s` (ignored past the end: that track's state count is an error).
+    #[inline(always)]
+    fn put(&mut self, s: usize, st: State) {
+        if s < self.x.len() {
+            self.x[s] = st.x;
+            self.y[s] = st.y;
+            self.z[s] = st.z;
+            self.yaw[s] = wrap_angle_f32(st.heading);
+            self.length[s] = st.length;
+            self.width[s] = st.width;
+            self.height[s] = st.height;
+            self.vel_x[s] = st.vx;
+            self.vel_y[s] = st.vy;
+            self.valid[s] = st.valid;
+        }
+    }
+}
+
+/// One decoded `ObjectState`; absent fields are 0 / false, as in the prost path.
+#[derive(Default)]
+struct State {
+    x: f64,
+    y: f64,
+    z: f64,
+    length: f32,
+    width: f32,
+    height: f32,
+    heading: f32,
+    vx: f32,
+    vy: f32,
+    valid: bool,
 }
 
 fn track(
@@ -438,14 +510,16 @@ fn track(
 ) -> WireResult<()> {
     let (mut id, mut object_type) = (None, 0);
     let mut n = 0usize;
+    let mut rows = o.rows(i, t);
     while !r.at_end() {
         let at = r.offset();
         match r.key()? {
             0x08 => id = Some(i32_of(r.varint().map_err(|e| e.in_field("id"))?)),
             0x10 => object_type = i32_of(r.varint().map_err(|e| e.in_field("object_type"))?),
             0x1a => {
-                object_state(&mut r, budget - 1, o)
+                let st = object_state(&mut r, budget - 1)
                     .map_err(|e| e.at_index(n).in_field("states"))?;
+                rows.put(n, st);
                 n += 1;
             }
             k => r.other_field(k, at, TRACK, budget)?,
@@ -486,56 +560,70 @@ const STATE_KEYS: [(usize, u8); 10] = [
     (57, 0x58),
 ];
 
-/// One `ObjectState`, appended to the columns.
+/// The common shape of a state at a step where the object is not valid: only
+/// `center_z` and `valid`, 11 bytes.
+const INVALID_STATE_LEN: usize = 11;
+
 #[inline(always)]
-fn object_state(outer: &mut Reader, budget: u32, o: &mut Objects) -> WireResult<()> {
-    let mut r = outer.sub()?;
-    let b = r.remaining();
-    if b.len() == STATE_LEN && STATE_KEYS.iter().all(|&(i, k)| b[i] == k) && b[58] < 0x80 {
-        let f64_at = |i: usize| f64::from_le_bytes(b[i..i + 8].try_into().unwrap_or([0; 8]));
-        let f32_at = |i: usize| f32::from_le_bytes(b[i..i + 4].try_into().unwrap_or([0; 4]));
-        o.x.push(f64_at(1));
-        o.y.push(f64_at(10));
-        o.z.push(f64_at(19));
-        o.length.push(f32_at(28));
-        o.width.push(f32_at(33));
-        o.height.push(f32_at(38));
-        o.yaw.push(wrap_angle_f32(f32_at(43)));
-        o.vel_x.push(f32_at(48));
-        o.vel_y.push(f32_at(53));
-        o.valid.push(b[58] != 0);
-        return Ok(());
+fn f64_at(b: &[u8], i: usize) -> f64 {
+    f64::from_le_bytes(b[i..i + 8].try_into().unwrap_or([0; 8]))
+}
+
+#[inline(always)]
+fn f32_at(b: &[u8], i: usize) -> f32 {
+    f32::from_le_bytes(b[i..i + 4].try_into().unwrap_or([0; 4]))
+}
+
+/// One `ObjectState`. The two shapes real records use are read unrolled after a
+/// byte-for-byte check of their keys; anything else takes the general loop.
+#[inline(always)]
+fn object_state(outer: &mut Reader, budget: u32) -> WireResult<State> {
+    if let Some(b) = outer.peek_short(STATE_LEN as u8) {
+        if STATE_KEYS.iter().all(|&(i, k)| b[i] == k) && b[58] < 0x80 {
+            outer.consume_short(STATE_LEN as u8);
+            return Ok(State {
+                x: f64_at(b, 1),
+                y: f64_at(b, 10),
+                z: f64_at(b, 19),
+                length: f32_at(b, 28),
+                width: f32_at(b, 33),
+                height: f32_at(b, 38),
+                heading: f32_at(b, 43),
+                vx: f32_at(b, 48),
+                vy: f32_at(b, 53),
+                valid: b[58] != 0,
+            });
+        }
     }
-    let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
-    let (mut length, mut width, mut height, mut heading) = (0.0, 0.0, 0.0, 0.0);
-    let (mut vx, mut vy, mut valid) = (0.0, 0.0, false);
+    if let Some(b) = outer.peek_short(INVALID_STATE_LEN as u8) {
+        if b[0] == 0x21 && b[9] == 0x58 && b[10] < 0x80 {
+            outer.consume_short(INVALID_STATE_LEN as u8);
+            return Ok(State {
+                z: f64_at(b, 1),
+                valid: b[10] != 0,
+                ..State::default()
+            });
+        }
+    }
+    let mut r = outer.sub()?;
+    let mut s = State::default();
     while !r.at_end() {
         let at = r.offset();
         match r.key()? {
-            0x11 => x = r.f64().map_err(|e| e.in_field("center_x"))?,
-            0x19 => y = r.f64().map_err(|e| e.in_field("center_y"))?,
-            0x21 => z = r.f64().map_err(|e| e.in_field("center_z"))?,
-            0x2d => length = r.f32().map_err(|e| e.in_field("length"))?,
-            0x35 => width = r.f32().map_err(|e| e.in_field("width"))?,
-            0x3d => height = r.f32().map_err(|e| e.in_field("height"))?,
-            0x45 => heading = r.f32().map_err(|e| e.in_field("heading"))?,
-            0x4d => vx = r.f32().map_err(|e| e.in_field("velocity_x"))?,
-            0x55 => vy = r.f32().map_err(|e| e.in_field("velocity_y"))?,
-            0x58 => valid = r.varint().map_err(|e| e.in_field("valid"))? != 0,
+            0x11 => s.x = r.f64().map_err(|e| e.in_field("center_x"))?,
+            0x19 => s.y = r.f64().map_err(|e| e.in_field("center_y"))?,
+            0x21 => s.z = r.f64().map_err(|e| e.in_field("center_z"))?,
+            0x2d => s.length = r.f32().map_err(|e| e.in_field("length"))?,
+            0x35 => s.width = r.f32().map_err(|e| e.in_field("width"))?,
+            0x3d => s.height = r.f32().map_err(|e| e.in_field("height"))?,
+            0x45 => s.heading = r.f32().map_err(|e| e.in_field("heading"))?,
+            0x4d => s.vx = r.f32().map_err(|e| e.in_field("velocity_x"))?,
+            0x55 => s.vy = r.f32().map_err(|e| e.in_field("velocity_y"))?,
+            0x58 => s.valid = r.varint().map_err(|e| e.in_field("valid"))? != 0,
             k => r.other_field(k, at, OBJECT_STATE, budget)?,
         }
     }
-    o.x.push(x);
-    o.y.push(y);
-    o.z.push(z);
-    o.length.push(length);
-    o.width.push(width);
-    o.height.push(height);
-    o.yaw.push(wrap_angle_f32(heading));
-    o.vel_x.push(vx);
-    o.vel_y.push(vy);
-    o.valid.push(valid);
-    Ok(())
+    Ok(s)
 }
 
 fn required_prediction(mut r: Reader, budget: u32) -> WireResult<(Option<i32>, i32)> {
@@ -609,9 +697,8 @@ fn lane_state(mut r: Reader, budget: u32) -> WireResult<(Option<i64>, i32, [f64;
 #[inline(always)]
 fn merge_point(mut r: Reader, budget: u32, p: &mut [f64; 3]) -> WireResult<()> {
     let b = r.remaining();
-    if b.len() == 27 && b[0] == 0x09 && b[9] == 0x11 && b[18] == 0x19 {
-        let at = |i: usize| f64::from_le_bytes(b[i..i + 8].try_into().unwrap_or([0; 8]));
-        *p = [at(1), at(10), at(19)];
+    if b.len() == POINT_LEN && b[0] == 0x09 && b[9] == 0x11 && b[18] == 0x19 {
+        *p = [f64_at(b, 1), f64_at(b, 10), f64_at(b, 19)];
         return Ok(());
     }
     while !r.at_end() {
@@ -634,6 +721,13 @@ fn push_point(
     points: &mut Vec<[f64; 3]>,
     name: &'static str,
 ) -> WireResult<()> {
+    if let Some(b) = r.peek_short(POINT_LEN as u8) {
+        if b[0] == 0x09 && b[9] == 0x11 && b[18] == 0x19 {
+            points.push([f64_at(b, 1), f64_at(b, 10), f64_at(b, 19)]);
+            r.consume_short(POINT_LEN as u8);
+            return Ok(());
+        }
+    }
     let n = points.len();
     let p = r.sub().map_err(|e| e.at_index(n).in_field(name))?;
     let mut v = [0.0; 3];

@@ -207,6 +207,20 @@ impl<'a> Reader<'a> {
         &self.buf[self.pos.min(self.buf.len())..]
     }
 
+    /// The body of the length-delimited value that starts here, if its length is the
+    /// single byte `len` (< 128) and the body is all present; nothing is consumed.
+    #[inline(always)]
+    pub(crate) fn peek_short(&self, len: u8) -> Option<&'a [u8]> {
+        let b = self.buf.get(self.pos..self.pos + 1 + usize::from(len))?;
+        (b[0] == len).then(|| &b[1..])
+    }
+
+    /// Consumes a value of `len` bytes that [`Reader::peek_short`] returned.
+    #[inline(always)]
+    pub(crate) fn consume_short(&mut self, len: u8) {
+        self.pos += 1 + usize::from(len);
+    }
+
     /// Payload offset of the next byte.
     #[inline(always)]
     pub(crate) fn offset(&self) -> usize {

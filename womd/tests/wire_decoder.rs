@@ -105,16 +105,16 @@ fn errors_name_the_field_path_and_the_record() {
             .contains("scenario_id: wire type 5, expected length-delimited"),
         "{e}"
     );
-    let e = decode_scenario_proto(&[0x42, 0x02, 0x1a, 0x01, 0x0c], &loc()).unwrap_err();
+    let e = decode_scenario_proto(&[0x42, 0x03, 0x1a, 0x01, 0x3c], &loc()).unwrap_err();
     assert!(
         e.to_string()
-            .contains("map_features[0].lane: end-group key of field 1"),
+            .contains("map_features[0].lane.#7: end-group key of field 7"),
         "{e}"
     );
     for b in [
         &[0x12, 0x06, 0x1a, 0x04, 0x11, 0x01, 0x02, 0x03][..],
         &[0x2d, 0, 0, 0, 0],
-        &[0x42, 0x02, 0x1a, 0x01, 0x0c],
+        &[0x42, 0x03, 0x1a, 0x01, 0x3c],
     ] {
         assert!(agree(b).is_none());
     }
@@ -389,6 +389,47 @@ fn put_varint(out: &mut Vec<u8>, mut v: u64) {
     out.push(v as u8);
 }
 
+/// A varint with `extra` redundant continuation bytes (still at most 10 bytes):
+/// a non-canonical form protobuf decoders must accept.
+fn put_varint_padded(out: &mut Vec<u8>, v: u64, extra: usize) {
+    let mut b = Vec::new();
+    put_varint(&mut b, v);
+    if extra > 0 && b.len() + extra <= 10 {
+        let last = b.len() - 1;
+        b[last] |= 0x80;
+        b.extend(std::iter::repeat_n(0x80, extra - 1));
+        b.push(0);
+    }
+    out.extend(b);
+}
+
+fn is_bool(m: Msg, num: u64) -> bool {
+    matches!((m, num), (Msg::State, 11) | (Msg::Lane, 3))
+}
+
+/// A singular scalar in a random equivalent form: padded key and varints, any
+/// non-zero value for a true bool.
+fn noisy_scalar(r: &mut Rng, m: Msg, f: &Field) -> Vec<u8> {
+    let mut out = Vec::new();
+    put_varint_padded(&mut out, f.num << 3 | f.wire, r.below(3) as usize);
+    match f.wire {
+        0 => {
+            let v = if is_bool(m, f.num) && f.varint != 0 {
+                1 + r.below(1000)
+            } else {
+                f.varint
+            };
+            put_varint_padded(&mut out, v, r.below(4) as usize);
+        }
+        2 => {
+            put_varint_padded(&mut out, f.bytes.len() as u64, r.below(3) as usize);
+            out.extend_from_slice(f.bytes);
+        }
+        _ => out.extend_from_slice(f.bytes),
+    }
+    out
+}
+
 fn put_key(out: &mut Vec<u8>, num: u64, wire: u64) {
     put_varint(out, num << 3 | wire);
 }
@@ -533,7 +574,11 @@ fn reencode(r: &mut Rng, m: Msg, b: &[u8]) -> Vec<u8> {
                     dup.bytes = &noise;
                     piece.extend(encode_field(&dup, &noise));
                 }
-                piece.extend(encode_field(f, f.bytes));
+                if r.chance(0.25) {
+                    piece.extend(noisy_scalar(r, m, f));
+                } else {
+                    piece.extend(encode_field(f, f.bytes));
+                }
                 pieces.push((f.num, piece));
             }
             Kind::Unknown => pieces.push((f.num, encode_field(f, f.bytes))),
