@@ -434,7 +434,7 @@ impl Objects {
 
     /// The `t` entries of object `i` in every column (empty when not reserved).
     fn rows(&mut self, i: usize, t: usize) -> Rows<'_> {
-        let r = i * t..(i + 1) * t;
+        let r = i.saturating_mul(t)..(i + 1).saturating_mul(t);
         let r = if r.end <= self.x.len() { r } else { 0..0 };
         Rows {
             x: &mut self.x[r.clone()],

@@ -167,6 +167,41 @@ fn merge_rules_match_protobuf() {
     assert_eq!(swapped.map_features[0].points.len(), 1);
 }
 
+#[test]
+fn nesting_budget_matches_prost_at_every_level() {
+    // An unknown group (field 20) nested n deep, inside the message wrapped by `wrap`.
+    let groups = |n: usize| {
+        let mut g = [0xa3, 0x01].repeat(n); // key of field 20, wire 3
+        g.extend([0xa4, 0x01].repeat(n)); // its end key
+        g
+    };
+    let wrap = |key: u8, body: Vec<u8>| {
+        let mut out = vec![key];
+        put_varint(&mut out, body.len() as u64);
+        out.extend(body);
+        out
+    };
+    // Per level: whether each depth failed on the budget (a Protobuf error).
+    let mut over = [[false; 7]; 4];
+    for n in 95..=101 {
+        let top = groups(n);
+        let in_track = wrap(0x12, groups(n));
+        let in_state = wrap(0x12, wrap(0x1a, groups(n)));
+        let in_boundary = wrap(0x42, wrap(0x1a, wrap(0x5a, wrap(0x32, groups(n)))));
+        for (level, b) in [top, in_track, in_state, in_boundary].iter().enumerate() {
+            let r = decode_scenario_proto(b, &loc());
+            over[level][n - 95] = matches!(r, Err(WomdError::Protobuf { .. }));
+            agree(b);
+        }
+    }
+    // The budget is 100 at the top and one less per message level (track 99, state 98,
+    // boundary segment 96): within budget the groups are skipped, one deeper fails.
+    let edge = |keep: usize| (95..=101).map(|n| n > keep).collect::<Vec<_>>();
+    for (level, keep) in [100, 99, 98, 96].into_iter().enumerate() {
+        assert_eq!(over[level].to_vec(), edge(keep), "level {level}");
+    }
+}
+
 /// A small xorshift stream: the property tests draw a seed, everything else comes from it.
 struct Rng(u64);
 
