@@ -21,7 +21,11 @@ fn agree(bytes: &[u8]) -> Option<Scenario> {
     let prost = decode_scenario_prost(bytes, &loc());
     match (wire, prost) {
         (Ok(w), Ok(p)) => {
-            assert_eq!(w, p, "decoders disagree on a value");
+            // A mutated double can be NaN, which is unequal to itself: fall back to
+            // comparing the printed values (NaN prints alike).
+            if w != p && format!("{w:?}") != format!("{p:?}") {
+                panic!("decoders disagree on {}", first_difference(&w, &p));
+            }
             Some(w)
         }
         (Err(w), Err(p)) => {
@@ -41,6 +45,82 @@ fn agree(bytes: &[u8]) -> Option<Scenario> {
             p.err().map(|e| e.to_string())
         ),
     }
+}
+
+/// Names the first part where two scenarios differ, with both values (short).
+fn first_difference(w: &Scenario, p: &Scenario) -> String {
+    let o = (&w.objects, &p.objects);
+    let parts: [(&str, String, String); 9] = [
+        ("id", format!("{:?}", w.id), format!("{:?}", p.id)),
+        (
+            "timestamps",
+            format!("{:?}", w.timestamps_seconds),
+            format!("{:?}", p.timestamps_seconds),
+        ),
+        (
+            "indices",
+            format!("{:?}", (w.current_time_index, w.sdc_index)),
+            format!("{:?}", (p.current_time_index, p.sdc_index)),
+        ),
+        (
+            "objects (shape, id, type)",
+            format!(
+                "{:?}",
+                (o.0.num_objects, o.0.num_steps, &o.0.id, &o.0.object_type)
+            ),
+            format!(
+                "{:?}",
+                (o.1.num_objects, o.1.num_steps, &o.1.id, &o.1.object_type)
+            ),
+        ),
+        (
+            "objects (per step)",
+            format!("{:?}", (&o.0.x, &o.0.y, &o.0.z, &o.0.yaw, &o.0.valid)),
+            format!("{:?}", (&o.1.x, &o.1.y, &o.1.z, &o.1.yaw, &o.1.valid)),
+        ),
+        (
+            "objects (sizes, velocities)",
+            format!(
+                "{:?}",
+                (&o.0.length, &o.0.width, &o.0.height, &o.0.vel_x, &o.0.vel_y)
+            ),
+            format!(
+                "{:?}",
+                (&o.1.length, &o.1.width, &o.1.height, &o.1.vel_x, &o.1.vel_y)
+            ),
+        ),
+        (
+            "predictions, objects of interest",
+            format!("{:?}", (&w.tracks_to_predict, &w.objects_of_interest)),
+            format!("{:?}", (&p.tracks_to_predict, &p.objects_of_interest)),
+        ),
+        (
+            "signals",
+            format!("{:?}", w.signals),
+            format!("{:?}", p.signals),
+        ),
+        (
+            "map feature count",
+            w.map_features.len().to_string(),
+            p.map_features.len().to_string(),
+        ),
+    ];
+    let short = |s: &str| s.chars().take(600).collect::<String>();
+    for (name, a, b) in parts {
+        if a != b {
+            return format!("{name}\nwire:  {}\nprost: {}", short(&a), short(&b));
+        }
+    }
+    for (i, (a, b)) in w.map_features.iter().zip(&p.map_features).enumerate() {
+        if a != b {
+            return format!(
+                "map_features[{i}]\nwire:  {}\nprost: {}",
+                short(&format!("{a:?}")),
+                short(&format!("{b:?}"))
+            );
+        }
+    }
+    "nothing visible".into()
 }
 
 #[test]
