@@ -516,12 +516,16 @@ fn track(
         match r.key()? {
             0x08 => id = Some(i32_of(r.varint().map_err(|e| e.in_field("id"))?)),
             0x10 => object_type = i32_of(r.varint().map_err(|e| e.in_field("object_type"))?),
-            0x1a => {
+            // States come in runs; the run is read here without going back to the match.
+            0x1a => loop {
                 let st = object_state(&mut r, budget - 1)
                     .map_err(|e| e.at_index(n).in_field("states"))?;
                 rows.put(n, st);
                 n += 1;
-            }
+                if !r.take_key_byte(0x1a) {
+                    break;
+                }
+            },
             k => r.other_field(k, at, TRACK, budget)?,
         }
     }
@@ -736,6 +740,23 @@ fn push_point(
     Ok(())
 }
 
+/// A run of `MapPoint` fields with the one-byte key `key`, the first key already read.
+#[inline(always)]
+fn push_points(
+    r: &mut Reader,
+    key: u8,
+    budget: u32,
+    points: &mut Vec<[f64; 3]>,
+    name: &'static str,
+) -> WireResult<()> {
+    loop {
+        push_point(r, budget, points, name)?;
+        if !r.take_key_byte(key) {
+            return Ok(());
+        }
+    }
+}
+
 /// The `feature_data` oneof as it is being merged.
 enum Data {
     None,
@@ -877,7 +898,7 @@ fn lane(mut r: Reader, budget: u32, l: &mut Lane, points: &mut Vec<[f64; 3]>) ->
     while !r.at_end() {
         let at = r.offset();
         match r.key()? {
-            0x42 => push_point(&mut r, budget - 1, points, "polyline")?,
+            0x42 => push_points(&mut r, 0x42, budget - 1, points, "polyline")?,
             0x09 => l.speed_limit_mph = Some(r.f64().map_err(|e| e.in_field("speed_limit_mph"))?),
             0x10 => l.lane_type = i32_of(r.varint().map_err(|e| e.in_field("type"))?),
             0x18 => l.interpolating = r.varint().map_err(|e| e.in_field("interpolating"))? != 0,
@@ -1020,7 +1041,7 @@ fn line(mut r: Reader, budget: u32, ty: &mut i32, points: &mut Vec<[f64; 3]>) ->
     while !r.at_end() {
         let at = r.offset();
         match r.key()? {
-            0x12 => push_point(&mut r, budget - 1, points, "polyline")?,
+            0x12 => push_points(&mut r, 0x12, budget - 1, points, "polyline")?,
             0x08 => *ty = i32_of(r.varint().map_err(|e| e.in_field("type"))?),
             k => r.other_field(k, at, LINE, budget)?,
         }
@@ -1054,7 +1075,7 @@ fn polygon(mut r: Reader, budget: u32, points: &mut Vec<[f64; 3]>) -> WireResult
     while !r.at_end() {
         let at = r.offset();
         match r.key()? {
-            0x0a => push_point(&mut r, budget - 1, points, "polygon")?,
+            0x0a => push_points(&mut r, 0x0a, budget - 1, points, "polygon")?,
             k => r.other_field(k, at, POLYGON, budget)?,
         }
     }

@@ -221,6 +221,14 @@ impl<'a> Reader<'a> {
         self.pos += 1 + usize::from(len);
     }
 
+    /// Consumes the next byte if it is the one-byte key `key`.
+    #[inline(always)]
+    pub(crate) fn take_key_byte(&mut self, key: u8) -> bool {
+        let hit = self.buf.get(self.pos) == Some(&key);
+        self.pos += usize::from(hit);
+        hit
+    }
+
     /// Payload offset of the next byte.
     #[inline(always)]
     pub(crate) fn offset(&self) -> usize {
