@@ -191,6 +191,20 @@ fn errors_name_the_field_path_and_the_record() {
             .contains("map_features[0].lane.#7: end-group key of field 7"),
         "{e}"
     );
+    // Feature 0 lacks its id (a semantic error, reported only if the bytes parse);
+    // feature 1's lane holds a point cut short: the wire error wins and names index 1.
+    let b = [
+        0x42, 0x02, 0x22, 0x00, // map_features[0] = { road_line {} }
+        0x42, 0x07, 0x1a, 0x05, 0x42, 0x03, 0x09, 0x00,
+        0x00, // map_features[1].lane.polyline[0].x
+    ];
+    let e = decode_scenario_proto(&b, &loc()).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("map_features[1].lane.polyline[0].x: needs 8 bytes"),
+        "{e}"
+    );
+    assert!(agree(&b).is_none());
     for b in [
         &[0x12, 0x06, 0x1a, 0x04, 0x11, 0x01, 0x02, 0x03][..],
         &[0x2d, 0, 0, 0, 0],

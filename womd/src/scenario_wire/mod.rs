@@ -251,7 +251,7 @@ fn decode(bytes: &[u8], loc: &RecordLocation) -> std::result::Result<Scenario, F
     let mut tracks_to_predict = Vec::with_capacity(top.tracks_to_predict);
 
     let budget = RECURSION_LIMIT - 1;
-    let (mut i_track, mut i_step, mut i_pred) = (0, 0, 0);
+    let (mut i_track, mut i_step, mut i_feature, mut i_pred) = (0, 0, 0, 0);
     let mut r = Reader::new(bytes);
     while !r.at_end() {
         let at = r.offset();
@@ -270,13 +270,14 @@ fn decode(bytes: &[u8], loc: &RecordLocation) -> std::result::Result<Scenario, F
             }
             0x42 => {
                 let f = r.sub()?;
-                let i = map_features.len();
+                let i = i_feature;
                 let feature =
                     map_feature(f, budget).map_err(|e| e.at_index(i).in_field("map_features"))?;
                 match feature.finish(i, loc) {
                     Ok(f) => map_features.push(f),
                     Err(e) => note(&mut deferred.features, || e),
                 }
+                i_feature += 1;
             }
             0x5a => {
                 let p = r.sub()?;
