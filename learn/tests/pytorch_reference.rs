@@ -45,7 +45,12 @@ fn batch_tensors(batch: &Batch, noise: &UpdateNoise) -> Vec<(String, Tensor)> {
     out
 }
 
+/// The cases draw their weights and batches from libtorch's one global generator, so they
+/// run one at a time: each case then sees the same numbers on every run.
+static GLOBAL_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn run_case(name: &str, config: CqlConfig) {
+    let _serial = GLOBAL_RNG.lock().unwrap_or_else(|e| e.into_inner());
     let Some(python) = reference_python() else {
         assert!(
             std::env::var_os("CI").is_none(),
