@@ -31,3 +31,19 @@ if needs_torch; then
     TORCH_LIB="$("$VENV/bin/python" -c 'import torch, os; print(os.path.join(os.path.dirname(torch.__file__), "lib"))')"
     export LD_LIBRARY_PATH="$TORCH_LIB${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 fi
+
+# py_eval embeds Python (pyo3): it links the venv's interpreter, and at run time the loader
+# must find that same libpython before any other copy of the same soname (Debian's).
+export PYO3_PYTHON="$VENV/bin/python"
+PY_LIBDIR="$("$PYO3_PYTHON" -c 'import sysconfig; print(sysconfig.get_config_var("LIBDIR") or "")')"
+if ! "$PYO3_PYTHON" -c 'import sysconfig, os, sys; d = sysconfig.get_config_var("LIBDIR"); l = sysconfig.get_config_var("LDLIBRARY"); sys.exit(not os.path.exists(os.path.join(d, l)))'; then
+    echo "setup: $PYO3_PYTHON has no shared libpython to link; installing libpython3-dev" >&2
+    if [ "$(id -u)" = 0 ]; then
+        apt-get update -qq && apt-get install -y -qq libpython3-dev >/dev/null
+    else
+        echo "setup: run as root, or install your distribution's libpython3-dev" >&2
+        exit 1
+    fi
+fi
+# Appended: any LD_LIBRARY_PATH entry precedes the system folders, and torch's own libraries stay first.
+export LD_LIBRARY_PATH="${LD_LIBRARY_PATH:+$LD_LIBRARY_PATH:}$PY_LIBDIR"

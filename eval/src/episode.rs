@@ -15,10 +15,11 @@ use sim::agents::{BatchPolicy, IdmParams, SimAgents};
 use sim::convert::{scene_from_scenario, ConvertOptions};
 use sim::env::{EPISODE_STEPS, INIT_STEPS};
 use sim::metrics::MetricSet;
-use sim::rollout::{rollout_batch, RolloutConfig};
+use sim::rollout::{Episode, RolloutConfig};
 use sim::state::{Scene, Trajectory};
 use womd::Scenario;
 
+use crate::backend::{NativeBackend, StepBackend};
 use crate::error::{EvalError, Result};
 use crate::map::MapInfo;
 use crate::metrics::{self, EpisodeView, Metric, MetricValues, Protocol, ProtocolResult};
@@ -38,7 +39,7 @@ pub enum SimAgentsChoice {
 }
 
 impl SimAgentsChoice {
-    fn to_sim(self) -> SimAgents {
+    pub(crate) fn to_sim(self) -> SimAgents {
         match self {
             Self::LogReplay => SimAgents::LogReplay,
             Self::Idm => SimAgents::Idm(IdmParams::default()),
@@ -130,13 +131,13 @@ impl EvalOutput {
     }
 }
 
-struct Prepared {
-    scene: Arc<Scene>,
+pub(crate) struct Prepared {
+    pub(crate) scene: Arc<Scene>,
     map: Arc<MapInfo>,
     ctx: Option<Arc<SceneContext>>,
 }
 
-fn prepare(
+pub(crate) fn prepare(
     s: &Scenario,
     need_ctx: bool,
     convert: &ConvertOptions,
@@ -163,12 +164,19 @@ fn prepare(
 }
 
 /// Runs one closed-loop episode per scenario with `driver` on the SDC and returns both
-/// protocols' records for each (see the module docs). Errors are reserved for a batch
-/// that cannot be stepped at all; per-episode problems become [`Failure`]s.
-pub fn evaluate(
+/// protocols' records for each (see the module docs), on the native simulator. Errors
+/// are reserved for a batch that cannot be stepped at all; per-episode problems become
+/// [`Failure`]s.
+pub fn evaluate(scenarios: &[Scenario], driver: SdcDriver, cfg: &EvalConfig) -> Result<EvalOutput> {
+    evaluate_with(scenarios, driver, cfg, &mut NativeBackend)
+}
+
+/// [`evaluate`] with the episodes stepped by `backend`.
+pub fn evaluate_with(
     scenarios: &[Scenario],
     mut driver: SdcDriver,
     cfg: &EvalConfig,
+    backend: &mut dyn StepBackend,
 ) -> Result<EvalOutput> {
     if cfg.batch_size == 0 {
         return Err(EvalError::Input("batch_size must be at least 1".into()));
@@ -188,32 +196,8 @@ pub fn evaluate(
             .map(|s| prepare(s, need_ctx, &cfg.convert))
             .collect();
         let live: Vec<usize> = (0..chunk.len()).filter(|&i| prepared[i].is_ok()).collect();
-        let scenes: Vec<Arc<Scene>> = prepared
-            .iter()
-            .filter_map(|p| p.as_ref().ok().map(|p| Arc::clone(&p.scene)))
-            .collect();
-        let (episodes, failures) = if scenes.is_empty() {
-            (Vec::new(), Vec::new())
-        } else {
-            match &mut driver {
-                SdcDriver::Policy(p) => {
-                    let ctxs = prepared
-                        .iter()
-                        .filter_map(|p| p.as_ref().ok().and_then(|p| p.ctx.clone()))
-                        .collect();
-                    let mut adapter = ObservationAdapter::new(&mut **p, ctxs);
-                    let eps = rollout_batch(&scenes, &mut adapter, &rollout_cfg)?;
-                    (eps, adapter.failures)
-                }
-                other => {
-                    let mut policy: Box<dyn BatchPolicy + Send> = reference_policy(other)
-                        .ok_or_else(|| EvalError::Input("no reference policy".into()))?;
-                    let eps = rollout_batch(&scenes, policy.as_mut(), &rollout_cfg)?;
-                    let n = eps.len();
-                    (eps, vec![None; n])
-                }
-            }
-        };
+        let ready: Vec<&Prepared> = prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
+        let (episodes, failures) = roll(&ready, &mut driver, &rollout_cfg, backend)?;
         // Per episode of the chunk: (records, kept rollout).
         let scored: Vec<(Vec<EpisodeRecord>, Option<Rollout>)> = (0..chunk.len())
             .into_par_iter()
@@ -292,6 +276,46 @@ pub fn evaluate(
         }
     }
     Ok(out)
+}
+
+/// Rolls out the prepared episodes with `driver` on `backend`: the episodes and, per
+/// episode, the policy failure (if any).
+pub(crate) fn roll(
+    ready: &[&Prepared],
+    driver: &mut SdcDriver,
+    rollout_cfg: &RolloutConfig,
+    backend: &mut dyn StepBackend,
+) -> Result<(Vec<Episode>, Vec<Option<Failure>>)> {
+    if ready.is_empty() {
+        return Ok((Vec::new(), Vec::new()));
+    }
+    let scenes: Vec<Arc<Scene>> = ready.iter().map(|p| Arc::clone(&p.scene)).collect();
+    match driver {
+        SdcDriver::Policy(p) => {
+            let ctxs = ready.iter().filter_map(|p| p.ctx.clone()).collect();
+            let mut adapter = ObservationAdapter::new(&mut **p, ctxs);
+            let eps = backend
+                .rollout_batch(&scenes, &mut adapter, rollout_cfg)
+                .map_err(|e| backend_err(&*backend, e))?;
+            Ok((eps, adapter.failures))
+        }
+        other => {
+            let mut policy: Box<dyn BatchPolicy + Send> = reference_policy(other)
+                .ok_or_else(|| EvalError::Input("no reference policy".into()))?;
+            let eps = backend
+                .rollout_batch(&scenes, policy.as_mut(), rollout_cfg)
+                .map_err(|e| backend_err(&*backend, e))?;
+            let n = eps.len();
+            Ok((eps, vec![None; n]))
+        }
+    }
+}
+
+fn backend_err(backend: &dyn StepBackend, source: crate::backend::BackendError) -> EvalError {
+    EvalError::Backend {
+        backend: backend.name().to_string(),
+        source,
+    }
 }
 
 /// The evaluation set: `n` scenario ids drawn without replacement by a seeded shuffle of

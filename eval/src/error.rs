@@ -30,6 +30,13 @@ pub enum EvalError {
     /// A simulator error outside any single episode (e.g. a batch that cannot step).
     #[error("simulator: {0}")]
     Sim(#[from] sim::SimError),
+    /// A stepping backend failed on a batch (for an embedded simulator, with its traceback).
+    #[error("{backend} backend: {source}")]
+    Backend {
+        backend: String,
+        #[source]
+        source: crate::backend::BackendError,
+    },
     /// A caller-supplied input that cannot be used (empty selection, bad index, bad config).
     #[error("invalid input: {0}")]
     Input(String),

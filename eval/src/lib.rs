@@ -12,6 +12,7 @@
 //! [`table::compare`] → [`report::write_report`].
 
 pub mod aggregate;
+pub mod backend;
 pub mod episode;
 pub mod error;
 pub mod figures;
@@ -21,13 +22,16 @@ pub mod grid;
 pub mod map;
 pub mod mcap_log;
 pub mod metrics;
+pub mod parity;
 pub mod policy;
 pub mod report;
 pub mod table;
 
 pub use aggregate::{aggregate, AggregateRow, BootstrapConfig, Interval, SeedLabel};
+pub use backend::{BackendError, NativeBackend, StepBackend};
 pub use episode::{
-    evaluate, sample_ids, EpisodeRecord, EvalConfig, EvalOutput, Rollout, SimAgentsChoice,
+    evaluate, evaluate_with, sample_ids, EpisodeRecord, EvalConfig, EvalOutput, Rollout,
+    SimAgentsChoice,
 };
 pub use error::{EvalError, Result};
 pub use metrics::{Metric, Protocol};

@@ -1,0 +1,424 @@
+//! Backend parity: the same episodes, the same SDC driver, stepped by two
+//! [`StepBackend`]s (the native simulator and the real Waymax), compared step by step.
+//!
+//! Per scenario and step (the reset step 10, then 11..=90) it records the SDC's pose
+//! difference, the largest pose difference over the objects valid in both, the objects
+//! whose validity differs, and per Waymax metric the objects whose (value, valid) differ
+//! (log divergence: the largest absolute difference). The verdict applies the
+//! simulator's tolerances: pose within 1e-3 m and 1e-4 rad, 0/1 metrics exact.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+use sim::env::EPISODE_STEPS;
+use sim::geometry::angle_diff_abs;
+use sim::metrics::{MetricResult, MetricSet, StepMetrics};
+use sim::rollout::{Episode, RolloutConfig};
+use sim::state::Trajectory;
+use womd::Scenario;
+
+use crate::backend::StepBackend;
+use crate::episode::{prepare, roll, EvalConfig, Prepared};
+use crate::error::{io_err, EvalError, Result};
+use crate::policy::SdcDriver;
+
+/// Pose tolerance (m) of the simulator issue: rollout SDC pose after 80 steps.
+pub const POSE_TOL_M: f64 = 1e-3;
+/// Heading tolerance (rad).
+pub const YAW_TOL_RAD: f64 = 1e-4;
+/// Log-divergence tolerance (m): it is a distance between poses, so the pose tolerance.
+pub const LOG_DIVERGENCE_TOL_M: f64 = POSE_TOL_M;
+
+/// The differences at one step of one episode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepDiff {
+    pub scenario_id: String,
+    pub timestep: usize,
+    /// ‖xy_a − xy_b‖ of the SDC (0 when it is invalid in both).
+    pub sdc_pos_m: f64,
+    pub sdc_yaw_rad: f64,
+    /// Largest ‖xy_a − xy_b‖ over objects valid in both.
+    pub max_pos_m: f64,
+    pub max_yaw_rad: f64,
+    /// Objects valid in one trajectory and not the other.
+    pub valid_mismatch: usize,
+    pub overlap_mismatch: usize,
+    pub offroad_mismatch: usize,
+    pub kinematic_infeasibility_mismatch: usize,
+    /// Objects whose log-divergence validity differs.
+    pub log_divergence_valid_mismatch: usize,
+    /// Largest |value_a − value_b| of log divergence over objects valid in both.
+    pub log_divergence_max_abs: f64,
+    /// Whether the SDC's overlap or offroad flag differs.
+    pub sdc_flag_mismatch: bool,
+}
+
+/// One backend's timing on the parity episodes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Timing {
+    pub backend: String,
+    /// `all` (the four Waymax metrics each step) or `none` (stepping only, as evaluation runs).
+    pub metrics: String,
+    /// Wall seconds of the rollout, compilation excluded.
+    pub seconds: f64,
+    /// Seconds spent compiling (JIT) in that rollout.
+    pub compile_seconds: f64,
+    pub scenario_steps_per_s: f64,
+}
+
+/// The verdict over every compared step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParitySummary {
+    pub episodes: usize,
+    pub steps: usize,
+    pub max_sdc_pos_m: f64,
+    pub max_sdc_yaw_rad: f64,
+    pub max_pos_m: f64,
+    pub max_yaw_rad: f64,
+    pub valid_mismatches: usize,
+    pub overlap_mismatches: usize,
+    pub offroad_mismatches: usize,
+    pub kinematic_infeasibility_mismatches: usize,
+    pub log_divergence_valid_mismatches: usize,
+    pub max_log_divergence_abs: f64,
+    pub sdc_flag_mismatch_steps: usize,
+    /// Poses within [`POSE_TOL_M`] / [`YAW_TOL_RAD`], log divergence within
+    /// [`LOG_DIVERGENCE_TOL_M`], no validity or 0/1 metric mismatch.
+    pub within_tolerance: bool,
+}
+
+/// Everything [`run_parity`] finds.
+#[derive(Debug, Clone, Serialize)]
+pub struct ParityReport {
+    pub backends: [String; 2],
+    pub summary: ParitySummary,
+    pub timings: Vec<Timing>,
+    /// Scenarios that could not be set up (id, reason); they are not compared.
+    pub skipped: Vec<(String, String)>,
+    #[serde(skip)]
+    pub steps: Vec<StepDiff>,
+}
+
+fn flag_mismatch(a: &Option<MetricResult>, b: &Option<MetricResult>) -> (usize, bool, bool) {
+    match (a, b) {
+        (Some(a), Some(b)) => {
+            let mut n = 0;
+            for i in 0..a.value.len().min(b.value.len()) {
+                let differs = a.valid[i] != b.valid[i] || (a.valid[i] && a.value[i] != b.value[i]);
+                n += differs as usize;
+            }
+            n += a.value.len().abs_diff(b.value.len());
+            (n, true, false)
+        }
+        (None, None) => (0, false, false),
+        _ => (0, true, true),
+    }
+}
+
+fn sdc_flag_differs(a: &Option<MetricResult>, b: &Option<MetricResult>, sdc: usize) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => a.value.get(sdc) != b.value.get(sdc),
+        _ => false,
+    }
+}
+
+/// Compares the state and metrics of two episodes of the same scene at one step.
+fn diff_step(
+    id: &str,
+    sdc: usize,
+    (ta, tb): (&Trajectory, &Trajectory),
+    (ma, mb): (&StepMetrics, &StepMetrics),
+) -> Result<StepDiff> {
+    let t = ma.timestep;
+    if mb.timestep != t {
+        return Err(EvalError::Input(format!(
+            "{id}: backends disagree on the step ({t} against {})",
+            mb.timestep
+        )));
+    }
+    if ta.num_objects != tb.num_objects {
+        return Err(EvalError::Input(format!(
+            "{id}: backends hold {} and {} objects",
+            ta.num_objects, tb.num_objects
+        )));
+    }
+    let pose = |o: usize| {
+        let (a, b) = (ta.kinematic(o, t), tb.kinematic(o, t));
+        let pos = ((a.x as f64 - b.x as f64).powi(2) + (a.y as f64 - b.y as f64).powi(2)).sqrt();
+        (
+            pos,
+            angle_diff_abs(a.yaw as f64, b.yaw as f64),
+            a.valid,
+            b.valid,
+        )
+    };
+    let mut d = StepDiff {
+        scenario_id: id.to_string(),
+        timestep: t,
+        sdc_pos_m: 0.0,
+        sdc_yaw_rad: 0.0,
+        max_pos_m: 0.0,
+        max_yaw_rad: 0.0,
+        valid_mismatch: 0,
+        overlap_mismatch: 0,
+        offroad_mismatch: 0,
+        kinematic_infeasibility_mismatch: 0,
+        log_divergence_valid_mismatch: 0,
+        log_divergence_max_abs: 0.0,
+        sdc_flag_mismatch: false,
+    };
+    for o in 0..ta.num_objects {
+        let (pos, yaw, va, vb) = pose(o);
+        if va != vb {
+            d.valid_mismatch += 1;
+        } else if va {
+            d.max_pos_m = d.max_pos_m.max(pos);
+            d.max_yaw_rad = d.max_yaw_rad.max(yaw);
+            if o == sdc {
+                d.sdc_pos_m = pos;
+                d.sdc_yaw_rad = yaw;
+            }
+        }
+    }
+    let missing =
+        |name: &str| EvalError::Input(format!("{id}: step {t}: only one backend computed {name}"));
+    for (slot, name, a, b) in [
+        (&mut d.overlap_mismatch, "overlap", &ma.overlap, &mb.overlap),
+        (&mut d.offroad_mismatch, "offroad", &ma.offroad, &mb.offroad),
+        (
+            &mut d.kinematic_infeasibility_mismatch,
+            "kinematic_infeasibility",
+            &ma.kinematic_infeasibility,
+            &mb.kinematic_infeasibility,
+        ),
+    ] {
+        let (n, _, one_sided) = flag_mismatch(a, b);
+        if one_sided {
+            return Err(missing(name));
+        }
+        *slot = n;
+    }
+    d.sdc_flag_mismatch = sdc_flag_differs(&ma.overlap, &mb.overlap, sdc)
+        || sdc_flag_differs(&ma.offroad, &mb.offroad, sdc);
+    match (&ma.log_divergence, &mb.log_divergence) {
+        (Some(a), Some(b)) => {
+            for i in 0..a.value.len().min(b.value.len()) {
+                if a.valid[i] != b.valid[i] {
+                    d.log_divergence_valid_mismatch += 1;
+                } else if a.valid[i] {
+                    let diff = (a.value[i] as f64 - b.value[i] as f64).abs();
+                    d.log_divergence_max_abs = d.log_divergence_max_abs.max(diff);
+                }
+            }
+        }
+        (None, None) => {}
+        _ => return Err(missing("log_divergence")),
+    }
+    Ok(d)
+}
+
+/// Step-by-step differences of two rollouts of the same scenes (same order).
+pub fn compare_episodes(a: &[Episode], b: &[Episode]) -> Result<Vec<StepDiff>> {
+    if a.len() != b.len() {
+        return Err(EvalError::Input(format!(
+            "backends returned {} and {} episodes",
+            a.len(),
+            b.len()
+        )));
+    }
+    let per_episode: Vec<Result<Vec<StepDiff>>> = a
+        .par_iter()
+        .zip(b.par_iter())
+        .map(|(ea, eb)| {
+            let id = &ea.scenario_id;
+            if eb.scenario_id != *id || ea.steps.len() != eb.steps.len() {
+                return Err(EvalError::Input(format!(
+                    "episode {id}: backends disagree on the scenario or the number of steps"
+                )));
+            }
+            let sdc = ea.state.scene.sdc_index();
+            let trajs = (&ea.state.sim, &eb.state.sim);
+            std::iter::once((&ea.initial, &eb.initial))
+                .chain(ea.steps.iter().zip(eb.steps.iter()))
+                .map(|m| diff_step(id, sdc, trajs, m))
+                .collect()
+        })
+        .collect();
+    let mut out = Vec::new();
+    for r in per_episode {
+        out.extend(r?);
+    }
+    Ok(out)
+}
+
+/// The verdict over `steps`.
+pub fn summarize(steps: &[StepDiff], episodes: usize) -> ParitySummary {
+    let max = |f: fn(&StepDiff) -> f64| steps.iter().map(f).fold(0.0, f64::max);
+    let sum = |f: fn(&StepDiff) -> usize| steps.iter().map(f).sum::<usize>();
+    let mut s = ParitySummary {
+        episodes,
+        steps: steps.len(),
+        max_sdc_pos_m: max(|d| d.sdc_pos_m),
+        max_sdc_yaw_rad: max(|d| d.sdc_yaw_rad),
+        max_pos_m: max(|d| d.max_pos_m),
+        max_yaw_rad: max(|d| d.max_yaw_rad),
+        valid_mismatches: sum(|d| d.valid_mismatch),
+        overlap_mismatches: sum(|d| d.overlap_mismatch),
+        offroad_mismatches: sum(|d| d.offroad_mismatch),
+        kinematic_infeasibility_mismatches: sum(|d| d.kinematic_infeasibility_mismatch),
+        log_divergence_valid_mismatches: sum(|d| d.log_divergence_valid_mismatch),
+        max_log_divergence_abs: max(|d| d.log_divergence_max_abs),
+        sdc_flag_mismatch_steps: steps.iter().filter(|d| d.sdc_flag_mismatch).count(),
+        within_tolerance: false,
+    };
+    s.within_tolerance = s.max_pos_m <= POSE_TOL_M
+        && s.max_yaw_rad <= YAW_TOL_RAD
+        && s.max_log_divergence_abs <= LOG_DIVERGENCE_TOL_M
+        && s.valid_mismatches == 0
+        && s.overlap_mismatches == 0
+        && s.offroad_mismatches == 0
+        && s.kinematic_infeasibility_mismatches == 0
+        && s.log_divergence_valid_mismatches == 0;
+    s
+}
+
+fn timed(
+    backend: &mut dyn StepBackend,
+    ready: &[&Prepared],
+    driver: &mut SdcDriver,
+    cfg: &RolloutConfig,
+) -> Result<(Vec<Episode>, Timing)> {
+    let start = Instant::now();
+    let (episodes, _) = roll(ready, driver, cfg, backend)?;
+    let wall = start.elapsed().as_secs_f64();
+    let compile = backend.compile_seconds();
+    let seconds = (wall - compile).max(0.0);
+    let steps = (ready.len() * cfg.num_steps) as f64;
+    let timing = Timing {
+        backend: backend.name().to_string(),
+        metrics: if cfg.metrics == MetricSet::NONE {
+            "none"
+        } else {
+            "all"
+        }
+        .to_string(),
+        seconds,
+        compile_seconds: compile,
+        scenario_steps_per_s: if seconds > 0.0 { steps / seconds } else { 0.0 },
+    };
+    Ok((episodes, timing))
+}
+
+/// Rolls the scenarios out with `driver` on both backends, all four Waymax metrics
+/// recorded each step, compares them and times each backend with and without metrics
+/// (one batch of `cfg.batch_size` at most per call, as evaluation does).
+pub fn run_parity(
+    scenarios: &[Scenario],
+    mut driver: SdcDriver,
+    cfg: &EvalConfig,
+    a: &mut dyn StepBackend,
+    b: &mut dyn StepBackend,
+) -> Result<ParityReport> {
+    if cfg.batch_size == 0 {
+        return Err(EvalError::Input("batch_size must be at least 1".into()));
+    }
+    let need_ctx = matches!(driver, SdcDriver::Policy(_));
+    let mut skipped = Vec::new();
+    let mut steps = Vec::new();
+    let mut episodes = 0;
+    let mut timings: Vec<Timing> = Vec::new();
+    let mut add_timing = |t: Timing| match timings
+        .iter_mut()
+        .find(|x| x.backend == t.backend && x.metrics == t.metrics)
+    {
+        Some(x) => {
+            x.seconds += t.seconds;
+            x.compile_seconds += t.compile_seconds;
+        }
+        None => timings.push(t),
+    };
+    let mut total_steps = 0usize;
+    for chunk in scenarios.chunks(cfg.batch_size) {
+        let prepared: Vec<_> = chunk
+            .par_iter()
+            .map(|s| prepare(s, need_ctx, &cfg.convert))
+            .collect();
+        let mut ready = Vec::new();
+        for (s, p) in chunk.iter().zip(&prepared) {
+            match p {
+                Ok(p) => ready.push(p),
+                Err(reason) => skipped.push((s.id.clone(), reason.clone())),
+            }
+        }
+        if ready.is_empty() {
+            continue;
+        }
+        let with_metrics = RolloutConfig {
+            num_steps: EPISODE_STEPS,
+            sim_agents: cfg.sim_agents.to_sim(),
+            metrics: MetricSet::ALL,
+        };
+        let stepping_only = RolloutConfig {
+            metrics: MetricSet::NONE,
+            ..with_metrics
+        };
+        let (ea, ta) = timed(a, &ready, &mut driver, &with_metrics)?;
+        let (eb, tb) = timed(b, &ready, &mut driver, &with_metrics)?;
+        steps.extend(compare_episodes(&ea, &eb)?);
+        episodes += ea.len();
+        add_timing(ta);
+        add_timing(tb);
+        let (_, ta) = timed(a, &ready, &mut driver, &stepping_only)?;
+        add_timing(ta);
+        let (_, tb) = timed(b, &ready, &mut driver, &stepping_only)?;
+        add_timing(tb);
+        total_steps += ready.len() * EPISODE_STEPS;
+    }
+    for t in &mut timings {
+        t.scenario_steps_per_s = if t.seconds > 0.0 {
+            total_steps as f64 / t.seconds
+        } else {
+            0.0
+        };
+    }
+    Ok(ParityReport {
+        backends: [a.name().to_string(), b.name().to_string()],
+        summary: summarize(&steps, episodes),
+        timings,
+        skipped,
+        steps,
+    })
+}
+
+/// Writes the per-step differences as CSV.
+pub fn write_steps_csv(path: &Path, steps: &[StepDiff]) -> Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(io_err(path))?);
+    let mut text = String::from(
+        "scenario_id,timestep,sdc_pos_m,sdc_yaw_rad,max_pos_m,max_yaw_rad,valid_mismatch,\
+         overlap_mismatch,offroad_mismatch,kinematic_infeasibility_mismatch,\
+         log_divergence_valid_mismatch,log_divergence_max_abs,sdc_flag_mismatch\n",
+    );
+    for d in steps {
+        text.push_str(&format!(
+            "{},{},{:e},{:e},{:e},{:e},{},{},{},{},{},{:e},{}\n",
+            crate::table::csv_field(&d.scenario_id),
+            d.timestep,
+            d.sdc_pos_m,
+            d.sdc_yaw_rad,
+            d.max_pos_m,
+            d.max_yaw_rad,
+            d.valid_mismatch,
+            d.overlap_mismatch,
+            d.offroad_mismatch,
+            d.kinematic_infeasibility_mismatch,
+            d.log_divergence_valid_mismatch,
+            d.log_divergence_max_abs,
+            d.sdc_flag_mismatch as u8
+        ));
+    }
+    f.write_all(text.as_bytes()).map_err(io_err(path))?;
+    f.flush().map_err(io_err(path))
+}

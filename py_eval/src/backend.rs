@@ -1,0 +1,444 @@
+//! [`WaymaxBackend`]: eval's [`StepBackend`] on the real Waymax.
+//!
+//! Per batch: the scenes become numpy arrays ([`crate::arrays`], one move of each
+//! buffer, no per-element conversion), `py_eval.rollout.BatchRollout` builds and resets
+//! the Waymax state, and every step the Rust policy sees the states Waymax produced
+//! (copied back from numpy into the episodes' [`SimState`]s), returns the SDC actions,
+//! and Waymax steps the batch. Waymax's own metrics come back each step as arrays.
+
+use std::sync::Arc;
+
+use eval::backend::{BackendError, StepBackend};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use sim::agents::{BatchPolicy, SimAgents};
+use sim::metrics::{MetricResult, MetricSet, StepMetrics};
+use sim::rollout::{Episode, RolloutConfig};
+use sim::state::{Scene, SimState, Trajectory};
+use sim::{Action, SimError};
+
+use crate::arrays::{state_arrays, Column};
+use crate::error::{PyEvalError, Result};
+use crate::interpreter::{py_error, Bridge, PythonChoice};
+
+/// Name of this backend.
+pub const WAYMAX: &str = "waymax";
+
+/// The real Waymax, stepped through the embedded interpreter.
+pub struct WaymaxBackend {
+    bridge: &'static Bridge,
+    rollout_class: Py<PyAny>,
+    compile_seconds: f64,
+}
+
+fn metric_names(set: MetricSet) -> Vec<&'static str> {
+    [
+        (set.log_divergence, "log_divergence"),
+        (set.overlap, "overlap"),
+        (set.offroad, "offroad"),
+        (set.kinematic_infeasibility, "kinematic_infeasibility"),
+    ]
+    .into_iter()
+    .filter_map(|(on, name)| on.then_some(name))
+    .collect()
+}
+
+/// The array `name` of a returned dict, checked to have `len` elements.
+fn item<'py, T: numpy::Element>(
+    d: &Bound<'py, PyDict>,
+    name: &str,
+    len: usize,
+) -> Result<PyReadonlyArrayDyn<'py, T>> {
+    let returned = |reason: String| PyEvalError::Returned {
+        what: name.to_string(),
+        reason,
+    };
+    let v = d
+        .get_item(name)
+        .map_err(|e| returned(e.to_string()))?
+        .ok_or_else(|| returned("missing".into()))?;
+    let a: PyReadonlyArrayDyn<'py, T> = v.extract().map_err(|e| {
+        returned(format!(
+            "not an array of {}: {e}",
+            std::any::type_name::<T>()
+        ))
+    })?;
+    if a.len() != len || !a.is_c_contiguous() {
+        return Err(returned(format!(
+            "{} elements (contiguous: {}), expected {len}",
+            a.len(),
+            a.is_c_contiguous()
+        )));
+    }
+    Ok(a)
+}
+
+fn slice<'a, T: numpy::Element>(a: &'a PyReadonlyArrayDyn<'_, T>, name: &str) -> Result<&'a [T]> {
+    a.as_slice().map_err(|e| PyEvalError::Returned {
+        what: name.to_string(),
+        reason: e.to_string(),
+    })
+}
+
+/// Waymax's metrics `[B, N]` of episode `b` as the simulator's [`StepMetrics`].
+fn step_metrics(
+    d: &Bound<'_, PyDict>,
+    set: MetricSet,
+    timestep: usize,
+    batch: usize,
+    n: usize,
+) -> Result<Vec<StepMetrics>> {
+    let mut out: Vec<StepMetrics> = (0..batch)
+        .map(|_| StepMetrics {
+            timestep,
+            ..StepMetrics::default()
+        })
+        .collect();
+    for name in metric_names(set) {
+        let value_name = format!("{name}.value");
+        let valid_name = format!("{name}.valid");
+        let value = item::<f32>(d, &value_name, batch * n)?;
+        let valid = item::<bool>(d, &valid_name, batch * n)?;
+        let (value, valid) = (slice(&value, &value_name)?, slice(&valid, &valid_name)?);
+        for (b, m) in out.iter_mut().enumerate() {
+            let r = MetricResult {
+                value: value[b * n..(b + 1) * n].to_vec(),
+                valid: valid[b * n..(b + 1) * n].to_vec(),
+            };
+            let slot = match name {
+                "log_divergence" => &mut m.log_divergence,
+                "overlap" => &mut m.overlap,
+                "offroad" => &mut m.offroad,
+                _ => &mut m.kinematic_infeasibility,
+            };
+            *slot = Some(r);
+        }
+    }
+    Ok(out)
+}
+
+/// The trajectory fields Waymax returns, in [`Trajectory`] order.
+const FIELDS: [&str; 10] = [
+    "x", "y", "z", "vel_x", "vel_y", "yaw", "length", "width", "height", "valid",
+];
+
+fn traj_field<'t>(t: &'t mut Trajectory, name: &str) -> &'t mut Vec<f32> {
+    match name {
+        "x" => &mut t.x,
+        "y" => &mut t.y,
+        "z" => &mut t.z,
+        "vel_x" => &mut t.vel_x,
+        "vel_y" => &mut t.vel_y,
+        "yaw" => &mut t.yaw,
+        "length" => &mut t.length,
+        "width" => &mut t.width,
+        _ => &mut t.height,
+    }
+}
+
+/// Writes Waymax's returned arrays into the episodes' trajectories: the whole `[B, N, T]`
+/// trajectory (`step = None`, after reset) or one step `[B, N]`.
+fn write_back(
+    d: &Bound<'_, PyDict>,
+    prefix: &str,
+    states: &mut [SimState],
+    step: Option<usize>,
+) -> Result<()> {
+    let (n, t) = (states[0].sim.num_objects, states[0].sim.num_steps);
+    let per = if step.is_some() { n } else { n * t };
+    let len = states.len() * per;
+    for name in FIELDS {
+        let key = format!("{prefix}{name}");
+        if name == "valid" {
+            let a = item::<bool>(d, &key, len)?;
+            let v = slice(&a, &key)?;
+            for (b, s) in states.iter_mut().enumerate() {
+                let src = &v[b * per..(b + 1) * per];
+                match step {
+                    None => s.sim.valid.copy_from_slice(src),
+                    Some(k) => (0..n).for_each(|o| s.sim.valid[o * t + k] = src[o]),
+                }
+            }
+        } else {
+            let a = item::<f32>(d, &key, len)?;
+            let v = slice(&a, &key)?;
+            for (b, s) in states.iter_mut().enumerate() {
+                let src = &v[b * per..(b + 1) * per];
+                let dst = traj_field(&mut s.sim, name);
+                match step {
+                    None => dst.copy_from_slice(src),
+                    Some(k) => (0..n).for_each(|o| dst[o * t + k] = src[o]),
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The timesteps `[B]` of a returned dict; they must all equal `expected`.
+fn check_timestep(d: &Bound<'_, PyDict>, batch: usize, expected: usize) -> Result<()> {
+    let a = item::<i32>(d, "timestep", batch)?;
+    let v = slice(&a, "timestep")?;
+    if let Some(&bad) = v.iter().find(|&&x| x as i64 != expected as i64) {
+        return Err(PyEvalError::Returned {
+            what: "timestep".into(),
+            reason: format!("{bad}, expected {expected}"),
+        });
+    }
+    Ok(())
+}
+
+fn to_pydict<'py>(py: Python<'py>, scenes: &[Arc<Scene>]) -> Result<Bound<'py, PyDict>> {
+    let arrays = state_arrays(scenes)?;
+    let dict = PyDict::new(py);
+    let ctx = |e: PyErr| py_error(py, "passing the scene arrays", e);
+    for f in arrays.fields {
+        let shape = f.shape.clone();
+        let array = match f.data {
+            Column::F32(v) => PyArray1::from_vec(py, v)
+                .reshape(shape)
+                .map(|a| a.into_any()),
+            Column::I32(v) => PyArray1::from_vec(py, v)
+                .reshape(shape)
+                .map(|a| a.into_any()),
+            Column::Bool(v) => PyArray1::from_vec(py, v)
+                .reshape(shape)
+                .map(|a| a.into_any()),
+        }
+        .map_err(ctx)?;
+        dict.set_item(f.name, array).map_err(ctx)?;
+    }
+    Ok(dict)
+}
+
+impl WaymaxBackend {
+    /// Starts (or reuses) the embedded interpreter with `choice` and imports Waymax; a
+    /// clear error says how to install it when it is missing.
+    pub fn new(choice: &PythonChoice) -> Result<Self> {
+        let bridge = crate::interpreter::start(choice)?;
+        let place = match &choice.venv {
+            Some(v) => format!("the venv {} ({})", v.display(), choice.chosen_by),
+            None => format!(
+                "the embedded interpreter (prefix {}, no venv chosen)",
+                bridge.report.base_prefix
+            ),
+        };
+        let rollout_class = Python::attach(|py| -> Result<Py<PyAny>> {
+            let env = py
+                .import("py_eval.environment")
+                .map_err(|e| py_error(py, "importing py_eval.environment", e))?;
+            if let Err(e) = env.call_method0("require_waymax") {
+                if e.is_instance_of::<pyo3::exceptions::PyImportError>(py) {
+                    return Err(PyEvalError::MissingWaymax {
+                        place,
+                        reason: e.to_string(),
+                    });
+                }
+                return Err(py_error(py, "importing Waymax", e));
+            }
+            let module = py
+                .import("py_eval.rollout")
+                .map_err(|e| py_error(py, "importing py_eval.rollout", e))?;
+            let class = module
+                .getattr("BatchRollout")
+                .map_err(|e| py_error(py, "py_eval.rollout", e))?;
+            Ok(class.unbind())
+        })?;
+        Ok(Self {
+            bridge,
+            rollout_class,
+            compile_seconds: 0.0,
+        })
+    }
+
+    /// The interpreter this backend runs in.
+    pub fn bridge(&self) -> &'static Bridge {
+        self.bridge
+    }
+
+    fn rollout(
+        &mut self,
+        scenes: &[Arc<Scene>],
+        policy: &mut dyn BatchPolicy,
+        cfg: &RolloutConfig,
+    ) -> Result<Vec<Episode>> {
+        if cfg.sim_agents != SimAgents::LogReplay {
+            return Err(PyEvalError::Unsupported(format!(
+                "the Waymax backend runs the other objects on log replay only (asked for {:?}): \
+                 Waymax's IDM agent moves objects with its state dynamics, while the native \
+                 `idm` sim agents mirror the published IDM formula on the bicycle-model step; \
+                 use --backend native for --sim-agents idm",
+                cfg.sim_agents
+            )));
+        }
+        if scenes.is_empty() {
+            return Ok(Vec::new());
+        }
+        let batch = scenes.len();
+        let n = scenes[0].num_objects();
+        let controls_sdc = policy.controls_sdc();
+        let names = metric_names(cfg.metrics);
+        let mut states: Vec<SimState> = scenes
+            .iter()
+            .map(|s| SimState {
+                scene: Arc::clone(s),
+                sim: Trajectory::filled_invalid(s.num_objects(), s.num_steps()),
+                timestep: 0,
+            })
+            .collect();
+        let (rollout, initial, compile) = Python::attach(|py| -> Result<_> {
+            let arrays = to_pydict(py, scenes)?;
+            let names = PyList::new(py, &names).map_err(|e| py_error(py, "metric names", e))?;
+            let r = self
+                .rollout_class
+                .bind(py)
+                .call1((arrays, names, controls_sdc))
+                .map_err(|e| py_error(py, "building the Waymax state", e))?;
+            let out = r
+                .call_method0("reset")
+                .map_err(|e| py_error(py, "Waymax reset", e))?;
+            let out = out
+                .cast_into::<PyDict>()
+                .map_err(|e| PyEvalError::Returned {
+                    what: "reset".into(),
+                    reason: e.to_string(),
+                })?;
+            let t0 = sim::env::INIT_STEPS - 1;
+            check_timestep(&out, batch, t0)?;
+            write_back(&out, "trajectory.", &mut states, None)?;
+            let initial = step_metrics(&out, cfg.metrics, t0, batch, n)?;
+            let compile: f64 = r
+                .getattr("compile_seconds")
+                .and_then(|v| v.extract())
+                .map_err(|e| py_error(py, "compile_seconds", e))?;
+            Ok((r.unbind(), initial, compile))
+        })?;
+        self.compile_seconds = compile;
+        for s in &mut states {
+            s.timestep = sim::env::INIT_STEPS - 1;
+        }
+        let mut steps: Vec<Vec<StepMetrics>> = (0..batch)
+            .map(|_| Vec::with_capacity(cfg.num_steps))
+            .collect();
+        let mut sdc_actions: Vec<Vec<Option<Action>>> = vec![Vec::new(); batch];
+        for _ in 0..cfg.num_steps {
+            let t = states[0].timestep;
+            if t + 1 >= states[0].sim.num_steps {
+                return Err(PyEvalError::Unsupported(
+                    SimError::PastEnd {
+                        scenario_id: states[0].scene.scenario_id.clone(),
+                        timestep: t,
+                        num_steps: states[0].sim.num_steps,
+                    }
+                    .to_string(),
+                ));
+            }
+            let actions: Vec<Option<Action>> = if controls_sdc {
+                let refs: Vec<&SimState> = states.iter().collect();
+                let a = policy.act(&refs);
+                if a.len() != batch {
+                    return Err(PyEvalError::Unsupported(
+                        SimError::PolicyActions {
+                            expected: batch,
+                            got: a.len(),
+                            timestep: t,
+                        }
+                        .to_string(),
+                    ));
+                }
+                a.into_iter().map(Some).collect()
+            } else {
+                vec![None; batch]
+            };
+            let flat: Vec<f32> = actions
+                .iter()
+                .flat_map(|a| {
+                    let a = a.unwrap_or_default();
+                    [a.accel, a.curvature]
+                })
+                .collect();
+            let metrics = Python::attach(|py| -> Result<Vec<StepMetrics>> {
+                let arr = PyArray1::from_vec(py, flat)
+                    .reshape([batch, 2])
+                    .map_err(|e| py_error(py, "passing the SDC actions", e))?;
+                let out = rollout
+                    .bind(py)
+                    .call_method1("step", (arr,))
+                    .map_err(|e| py_error(py, &format!("Waymax step {t} -> {}", t + 1), e))?;
+                let out = out
+                    .cast_into::<PyDict>()
+                    .map_err(|e| PyEvalError::Returned {
+                        what: "step".into(),
+                        reason: e.to_string(),
+                    })?;
+                check_timestep(&out, batch, t + 1)?;
+                write_back(&out, "", &mut states, Some(t + 1))?;
+                step_metrics(&out, cfg.metrics, t + 1, batch, n)
+            })?;
+            for (b, (m, a)) in metrics.into_iter().zip(actions).enumerate() {
+                steps[b].push(m);
+                sdc_actions[b].push(a);
+                states[b].timestep = t + 1;
+            }
+        }
+        Ok(states
+            .into_iter()
+            .zip(initial)
+            .zip(steps.into_iter().zip(sdc_actions))
+            .map(|((state, initial), (steps, sdc_actions))| Episode {
+                scenario_id: state.scene.scenario_id.clone(),
+                initial,
+                steps,
+                sdc_actions,
+                state,
+            })
+            .collect())
+    }
+}
+
+impl StepBackend for WaymaxBackend {
+    fn name(&self) -> &str {
+        WAYMAX
+    }
+
+    fn rollout_batch(
+        &mut self,
+        scenes: &[Arc<Scene>],
+        policy: &mut dyn BatchPolicy,
+        cfg: &RolloutConfig,
+    ) -> std::result::Result<Vec<Episode>, BackendError> {
+        Ok(self.rollout(scenes, policy, cfg)?)
+    }
+
+    fn compile_seconds(&self) -> f64 {
+        self.compile_seconds
+    }
+
+    fn describe(&self) -> serde_json::Value {
+        serde_json::json!({
+            "backend": WAYMAX,
+            "interpreter": self.bridge.report,
+        })
+    }
+}
+
+/// Passes the arrays of `scenes` to Python exactly as a rollout does and returns the
+/// sizes (`B`, `N`, `T`, `P`, `L`) that `py_eval.arrays.check_arrays` reads from them
+/// (names, dtypes and shapes checked there). Needs numpy only, not Waymax.
+pub fn python_sizes(
+    choice: &PythonChoice,
+    scenes: &[Arc<Scene>],
+) -> Result<std::collections::BTreeMap<String, usize>> {
+    crate::interpreter::start(choice)?;
+    Python::attach(|py| {
+        let arrays = to_pydict(py, scenes)?;
+        let module = py
+            .import("py_eval.arrays")
+            .map_err(|e| py_error(py, "importing py_eval.arrays", e))?;
+        module
+            .call_method1("check_arrays", (arrays,))
+            .and_then(|s| s.extract())
+            .map_err(|e| py_error(py, "checking the scene arrays in Python", e))
+    })
+}
