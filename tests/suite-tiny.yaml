@@ -47,3 +47,4 @@ eval:
   batch_size: 32
   bootstrap_resamples: 1000
   log_episodes: 1
+  backend: native

@@ -5,7 +5,8 @@
 //! difference, the largest pose difference over the objects valid in both, the objects
 //! whose validity differs, and per Waymax metric the objects whose (value, valid) differ
 //! (log divergence: the largest absolute difference). The verdict applies the
-//! simulator's tolerances: pose within 1e-3 m and 1e-4 rad, 0/1 metrics exact.
+//! simulator's tolerances: pose within 1e-3 m and 1e-4 rad, velocity within 1e-3 m/s,
+//! 0/1 metrics exact.
 
 use std::io::Write;
 use std::path::Path;
@@ -29,6 +30,8 @@ use crate::policy::SdcDriver;
 pub const POSE_TOL_M: f64 = 1e-3;
 /// Heading tolerance (rad).
 pub const YAW_TOL_RAD: f64 = 1e-4;
+/// Velocity tolerance (m/s), as the golden rollout checks apply it.
+pub const VEL_TOL_MPS: f64 = 1e-3;
 /// Log-divergence tolerance (m): it is a distance between poses, so the pose tolerance.
 pub const LOG_DIVERGENCE_TOL_M: f64 = POSE_TOL_M;
 
@@ -43,6 +46,10 @@ pub struct StepDiff {
     /// Largest ‖xy_a − xy_b‖ over objects valid in both.
     pub max_pos_m: f64,
     pub max_yaw_rad: f64,
+    /// ‖v_a − v_b‖ of the SDC's velocity vector (m/s).
+    pub sdc_vel_mps: f64,
+    /// Largest ‖v_a − v_b‖ over objects valid in both.
+    pub max_vel_mps: f64,
     /// Objects valid in one trajectory and not the other.
     pub valid_mismatch: usize,
     pub overlap_mismatch: usize,
@@ -78,6 +85,8 @@ pub struct ParitySummary {
     pub max_sdc_yaw_rad: f64,
     pub max_pos_m: f64,
     pub max_yaw_rad: f64,
+    pub max_sdc_vel_mps: f64,
+    pub max_vel_mps: f64,
     pub valid_mismatches: usize,
     pub overlap_mismatches: usize,
     pub offroad_mismatches: usize,
@@ -148,12 +157,11 @@ fn diff_step(
     let pose = |o: usize| {
         let (a, b) = (ta.kinematic(o, t), tb.kinematic(o, t));
         let pos = ((a.x as f64 - b.x as f64).powi(2) + (a.y as f64 - b.y as f64).powi(2)).sqrt();
-        (
-            pos,
-            angle_diff_abs(a.yaw as f64, b.yaw as f64),
-            a.valid,
-            b.valid,
-        )
+        let vel = ((a.vel_x as f64 - b.vel_x as f64).powi(2)
+            + (a.vel_y as f64 - b.vel_y as f64).powi(2))
+        .sqrt();
+        let yaw = angle_diff_abs(a.yaw as f64, b.yaw as f64);
+        (pos, yaw, vel, a.valid, b.valid)
     };
     let mut d = StepDiff {
         scenario_id: id.to_string(),
@@ -162,6 +170,8 @@ fn diff_step(
         sdc_yaw_rad: 0.0,
         max_pos_m: 0.0,
         max_yaw_rad: 0.0,
+        sdc_vel_mps: 0.0,
+        max_vel_mps: 0.0,
         valid_mismatch: 0,
         overlap_mismatch: 0,
         offroad_mismatch: 0,
@@ -171,15 +181,17 @@ fn diff_step(
         sdc_flag_mismatch: false,
     };
     for o in 0..ta.num_objects {
-        let (pos, yaw, va, vb) = pose(o);
+        let (pos, yaw, vel, va, vb) = pose(o);
         if va != vb {
             d.valid_mismatch += 1;
         } else if va {
             d.max_pos_m = d.max_pos_m.max(pos);
             d.max_yaw_rad = d.max_yaw_rad.max(yaw);
+            d.max_vel_mps = d.max_vel_mps.max(vel);
             if o == sdc {
                 d.sdc_pos_m = pos;
                 d.sdc_yaw_rad = yaw;
+                d.sdc_vel_mps = vel;
             }
         }
     }
@@ -265,6 +277,8 @@ pub fn summarize(steps: &[StepDiff], episodes: usize) -> ParitySummary {
         max_sdc_yaw_rad: max(|d| d.sdc_yaw_rad),
         max_pos_m: max(|d| d.max_pos_m),
         max_yaw_rad: max(|d| d.max_yaw_rad),
+        max_sdc_vel_mps: max(|d| d.sdc_vel_mps),
+        max_vel_mps: max(|d| d.max_vel_mps),
         valid_mismatches: sum(|d| d.valid_mismatch),
         overlap_mismatches: sum(|d| d.overlap_mismatch),
         offroad_mismatches: sum(|d| d.offroad_mismatch),
@@ -276,6 +290,7 @@ pub fn summarize(steps: &[StepDiff], episodes: usize) -> ParitySummary {
     };
     s.within_tolerance = s.max_pos_m <= POSE_TOL_M
         && s.max_yaw_rad <= YAW_TOL_RAD
+        && s.max_vel_mps <= VEL_TOL_MPS
         && s.max_log_divergence_abs <= LOG_DIVERGENCE_TOL_M
         && s.valid_mismatches == 0
         && s.overlap_mismatches == 0
@@ -329,11 +344,10 @@ pub fn run_parity(
     let mut skipped = Vec::new();
     let mut steps = Vec::new();
     let mut episodes = 0;
+    // Slots: a with metrics, b with metrics, a stepping only, b stepping only (summed
+    // over batches; by position, since two backends may share a name).
     let mut timings: Vec<Timing> = Vec::new();
-    let mut add_timing = |t: Timing| match timings
-        .iter_mut()
-        .find(|x| x.backend == t.backend && x.metrics == t.metrics)
-    {
+    let mut add_timing = |slot: usize, t: Timing| match timings.get_mut(slot) {
         Some(x) => {
             x.seconds += t.seconds;
             x.compile_seconds += t.compile_seconds;
@@ -369,12 +383,12 @@ pub fn run_parity(
         let (eb, tb) = timed(b, &ready, &mut driver, &with_metrics)?;
         steps.extend(compare_episodes(&ea, &eb)?);
         episodes += ea.len();
-        add_timing(ta);
-        add_timing(tb);
+        add_timing(0, ta);
+        add_timing(1, tb);
         let (_, ta) = timed(a, &ready, &mut driver, &stepping_only)?;
-        add_timing(ta);
+        add_timing(2, ta);
         let (_, tb) = timed(b, &ready, &mut driver, &stepping_only)?;
-        add_timing(tb);
+        add_timing(3, tb);
         total_steps += ready.len() * EPISODE_STEPS;
     }
     for t in &mut timings {
@@ -397,19 +411,21 @@ pub fn run_parity(
 pub fn write_steps_csv(path: &Path, steps: &[StepDiff]) -> Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(io_err(path))?);
     let mut text = String::from(
-        "scenario_id,timestep,sdc_pos_m,sdc_yaw_rad,max_pos_m,max_yaw_rad,valid_mismatch,\
+        "scenario_id,timestep,sdc_pos_m,sdc_yaw_rad,max_pos_m,max_yaw_rad,sdc_vel_mps,max_vel_mps,valid_mismatch,\
          overlap_mismatch,offroad_mismatch,kinematic_infeasibility_mismatch,\
          log_divergence_valid_mismatch,log_divergence_max_abs,sdc_flag_mismatch\n",
     );
     for d in steps {
         text.push_str(&format!(
-            "{},{},{:e},{:e},{:e},{:e},{},{},{},{},{},{:e},{}\n",
+            "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{:e},{}\n",
             crate::table::csv_field(&d.scenario_id),
             d.timestep,
             d.sdc_pos_m,
             d.sdc_yaw_rad,
             d.max_pos_m,
             d.max_yaw_rad,
+            d.sdc_vel_mps,
+            d.max_vel_mps,
             d.valid_mismatch,
             d.overlap_mismatch,
             d.offroad_mismatch,

@@ -30,6 +30,50 @@ pub enum Command {
     Score(ScoreArgs),
     /// Closed-loop evaluation of trained agents (and the reference rows) on held-out scenarios.
     Eval(EvalArgs),
+    /// The same episodes on the native simulator and the real Waymax: per-step pose and metric differences, and each backend's speed.
+    Parity(ParityArgs),
+}
+
+/// Which simulator steps the episodes, and which Python the Waymax backend embeds.
+#[derive(Debug, Args)]
+pub struct BackendArgs {
+    /// native (the default: the project's simulator) or waymax (the real Waymax through embedded Python).
+    #[arg(long)]
+    pub backend: Option<String>,
+    /// The venv whose packages the Waymax backend's interpreter uses (default: $PY_EVAL_PYTHON, else ./.venv).
+    #[arg(long, value_name = "VENV")]
+    pub python: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct ParityArgs {
+    /// WOMD files (Scenario or tf.Example) with the scenarios to compare.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<String>,
+    /// Compare this many scenarios drawn by a seeded sample of the sorted ids (default: all).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Who drives the SDC: expert_actions (the log's inverse bicycle actions through the dynamics),
+    /// constant_velocity, expert_log (log replay), or a trained agent with --agent.
+    #[arg(long, default_value = "expert_actions")]
+    pub driver: String,
+    /// A trained agent as NAME=DIR (overrides --driver).
+    #[arg(long, value_name = "NAME=DIR")]
+    pub agent: Option<String>,
+    /// Episodes per batch (one Waymax compilation per batch shape).
+    #[arg(long, default_value_t = 8)]
+    pub batch_size: usize,
+    /// Output folder: parity_steps.csv, parity.json.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The venv whose packages the Waymax backend's interpreter uses (default: $PY_EVAL_PYTHON, else ./.venv).
+    #[arg(long, value_name = "VENV")]
+    pub python: Option<PathBuf>,
+    /// auto, cpu or cuda (for --agent).
+    #[arg(long, default_value = "auto")]
+    pub device: String,
 }
 
 #[derive(Debug, Args)]
@@ -87,6 +131,8 @@ pub struct EvalArgs {
     /// auto, cpu or cuda.
     #[arg(long, default_value = "auto")]
     pub device: String,
+    #[command(flatten)]
+    pub backend: BackendArgs,
 }
 
 #[derive(Debug, Args)]
@@ -139,4 +185,7 @@ pub struct RunSuiteArgs {
     /// Results folder; default results/<name>.
     #[arg(long)]
     pub results_dir: Option<PathBuf>,
+    /// `--backend` overrides the config's eval.backend.
+    #[command(flatten)]
+    pub backend: BackendArgs,
 }

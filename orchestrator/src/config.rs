@@ -40,6 +40,18 @@ pub struct EvalSection {
     pub bootstrap_resamples: usize,
     /// Episodes (the first ones by sorted id) written as MCAP rollout logs and filmstrips.
     pub log_episodes: usize,
+    /// Who steps the episodes: `native` (default) or `waymax` (the real Waymax, embedded).
+    #[serde(default = "native_backend", skip_serializing_if = "is_native")]
+    pub backend: String,
+}
+
+fn native_backend() -> String {
+    eval::backend::NATIVE.to_string()
+}
+
+// The native default is left out of the serialised config so stage cache keys stay put.
+fn is_native(b: &str) -> bool {
+    b == eval::backend::NATIVE
 }
 
 /// Everything `run-suite` does, resolved; written beside every output it makes.
@@ -79,6 +91,13 @@ impl SuiteConfig {
             bail!(
                 "config: eval.sim_agents must be log_replay or idm, not {}",
                 self.eval.sim_agents
+            );
+        }
+        if !crate::backend::BACKENDS.contains(&self.eval.backend.as_str()) {
+            bail!(
+                "config: eval.backend must be {}, not {}",
+                crate::backend::BACKENDS.join(" or "),
+                self.eval.backend
             );
         }
         if self.train.log_every == 0
@@ -123,4 +142,36 @@ pub fn preset(name: &str) -> anyhow::Result<SuiteConfig> {
         );
     }
     SuiteConfig::from_file(&path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> SuiteConfig {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/suite-tiny.yaml");
+        SuiteConfig::from_file(&path).unwrap()
+    }
+
+    #[test]
+    fn eval_backend_is_checked_and_native_is_the_unwritten_default() {
+        let mut cfg = tiny();
+        assert_eq!(cfg.eval.backend, "native");
+        // The default is not serialised, so stage cache keys of existing runs stay valid.
+        let yaml = serde_yaml::to_string(&cfg).unwrap();
+        assert!(!yaml.contains("backend"), "{yaml}");
+        let back: SuiteConfig = serde_yaml::from_str(&yaml).unwrap();
+        assert_eq!(back.eval.backend, "native");
+        cfg.eval.backend = "waymax".into();
+        cfg.validate().unwrap();
+        assert!(serde_yaml::to_string(&cfg)
+            .unwrap()
+            .contains("backend: waymax"));
+        cfg.eval.backend = "jax".into();
+        let err = cfg.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("eval.backend") && err.contains("native or waymax"),
+            "{err}"
+        );
+    }
 }

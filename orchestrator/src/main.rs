@@ -1,9 +1,11 @@
 //! `orchestrator`: the command-line front end of the pipeline. It parses arguments, runs
 //! one stage, prints the error chain and sets the exit code; the work is in the library crates.
 
+mod backend;
 mod cli;
 mod config;
 mod inspect;
+mod parity;
 mod policy;
 mod progress;
 mod simcmd;
@@ -38,6 +40,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::RunSuite(args) => run_suite(&args),
         cli::Command::Eval(args) => eval_cmd(&args),
         cli::Command::Score(args) => score_cmd(&args),
+        cli::Command::Parity(args) => parity::run(&args),
     }
 }
 
@@ -89,7 +92,14 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
         batch_size: 64,
         bootstrap_resamples: 1000,
         log_episodes: 0,
+        backend: args
+            .backend
+            .backend
+            .clone()
+            .unwrap_or_else(|| eval::backend::NATIVE.to_string()),
     };
+    let mut backend = backend::make(&section.backend, args.backend.python.as_deref())?;
+    backend::record(&args.out, backend.as_ref())?;
     if !["log_replay", "idm"].contains(&section.sim_agents.as_str()) {
         anyhow::bail!("--sim-agents must be log_replay or idm");
     }
@@ -104,6 +114,7 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
             &scenarios,
             driver,
             &cfg,
+            backend.as_mut(),
         )?);
     }
     for spec in &args.agents {
@@ -118,14 +129,16 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
             std::path::Path::new(dir),
             &cfg,
             device,
+            backend.as_mut(),
         )?);
     }
     let published = suite::default_paths("eval", None, None, None).published;
     let header = format!(
-        "# Evaluation\n\n- {} episodes, sim agents {}, seed {}",
+        "# Evaluation\n\n- {} episodes, sim agents {}, seed {}, backend {}",
         scenarios.len(),
         args.sim_agents,
-        args.seed
+        args.seed,
+        backend.name()
     );
     write_results(
         &args.out,
@@ -164,14 +177,18 @@ fn run_suite(args: &cli::RunSuiteArgs) -> anyhow::Result<ExitCode> {
     let mut cfg = load_config(&args.suite)?;
     if let Some(seeds) = args.seeds {
         cfg.seeds = seeds;
-        cfg.validate()?;
     }
-    let paths = suite::default_paths(
+    if let Some(b) = &args.backend.backend {
+        cfg.eval.backend = b.clone();
+    }
+    cfg.validate()?;
+    let mut paths = suite::default_paths(
         &cfg.name,
         args.suite.data.clone(),
         args.suite.work_dir.clone(),
         args.results_dir.clone(),
     );
+    paths.python = args.backend.python.clone();
     suite::run(&cfg, &paths)?;
     Ok(ExitCode::SUCCESS)
 }

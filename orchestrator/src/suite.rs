@@ -27,6 +27,8 @@ pub struct SuitePaths {
     pub results: PathBuf,
     /// The published table to compare with.
     pub published: PathBuf,
+    /// The venv of the Waymax backend's interpreter (`--python`), when eval.backend is waymax.
+    pub python: Option<PathBuf>,
 }
 
 fn git_revision() -> String {
@@ -162,6 +164,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         "eval-{}",
         &stable_hash(&[&store_key, &json(&cfg.eval)?, &json(&cfg.train)?])[..12]
     ));
+    let mut backend = crate::backend::make(&cfg.eval.backend, paths.python.as_deref())?;
     let mut records = Vec::new();
     let pb = progress::bar("evaluate", (2 + runs.len()) as u64);
     let refs = [
@@ -175,6 +178,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
             &eval_scenarios,
             driver,
             &eval_config(&cfg.eval, 0, &keep),
+            backend.as_mut(),
         )?);
         pb.inc(1);
     }
@@ -190,6 +194,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
             dir,
             &eval_config(&cfg.eval, *seed, &keep),
             device,
+            backend.as_mut(),
         )?);
         pb.inc(1);
     }
@@ -201,7 +206,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         .map(|(name, _, dir)| (name.to_string(), dir.join("curves_loss.png")))
         .collect();
     let header = format!(
-        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}\n- device: {}; git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
+        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}; backend: {}\n- device: {}; git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
         cfg.name,
         cfg.name,
         cfg.seed,
@@ -211,6 +216,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         index.validation.len(),
         index.eval.len(),
         cfg.eval.sim_agents,
+        backend.name(),
         learn::device::describe(device),
         git_revision(),
         started.elapsed().as_secs_f64() / 60.0,
@@ -229,6 +235,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         paths.results.join("config.yaml"),
         serde_yaml::to_string(cfg)?,
     )?;
+    crate::backend::record(&paths.results, backend.as_ref())?;
     println!("results in {}", paths.results.display());
     Ok(())
 }
@@ -250,5 +257,6 @@ pub fn default_paths(
         work: work.unwrap_or_else(|| PathBuf::from("runs").join(name)),
         results: results.unwrap_or_else(|| PathBuf::from("results").join(name)),
         published,
+        python: None,
     }
 }

@@ -320,10 +320,7 @@ mod tests {
         let Column::F32(xs) = &x.data else { panic!() };
         assert_eq!((xs[8], xs[3]), (2.0, -1.0));
         let ts = a.get("log_trajectory.timestamp_micros").unwrap();
-        assert_eq!(
-            ts.data,
-            Column::I32([0, -1, 200_000, -1, -1, -1].repeat(2))
-        );
+        assert_eq!(ts.data, Column::I32([0, -1, 200_000, -1, -1, -1].repeat(2)));
         let ids = a.get("object_metadata.ids").unwrap();
         assert_eq!(
             (ids.shape.clone(), &ids.data),

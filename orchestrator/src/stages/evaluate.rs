@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use eval::{
     aggregate, BootstrapConfig, EpisodeRecord, EvalConfig, Protocol, SdcDriver, SimAgentsChoice,
+    StepBackend,
 };
 use womd::Scenario;
 
@@ -28,16 +29,17 @@ pub fn eval_config(section: &EvalSection, seed: u64, keep: &[String]) -> EvalCon
     }
 }
 
-/// Evaluates one driver; writes its episodes and rollout logs under `out`.
+/// Evaluates one driver on `backend`; writes its episodes and rollout logs under `out`.
 pub fn run_driver(
     out: &Path,
     scenarios: &[Scenario],
     driver: SdcDriver<'_>,
     cfg: &EvalConfig,
+    backend: &mut dyn StepBackend,
 ) -> anyhow::Result<Vec<EpisodeRecord>> {
     let name = driver.name();
-    let result =
-        eval::evaluate(scenarios, driver, cfg).with_context(|| format!("evaluating {name}"))?;
+    let result = eval::evaluate_with(scenarios, driver, cfg, backend)
+        .with_context(|| format!("evaluating {name} on the {} backend", backend.name()))?;
     std::fs::create_dir_all(out)?;
     eval::table::write_episodes(&out.join("episodes.csv"), &result.records)?;
     for r in &result.rollouts {
@@ -69,6 +71,7 @@ pub fn run_agent(
     run_dir: &Path,
     cfg: &EvalConfig,
     device: tch::Device,
+    backend: &mut dyn StepBackend,
 ) -> anyhow::Result<Vec<EpisodeRecord>> {
     let agent = learn::train::load_agent(run_dir, device)
         .with_context(|| format!("loading {}", run_dir.display()))?;
@@ -76,7 +79,7 @@ pub fn run_agent(
         agent,
         name: agent_name.to_string(),
     };
-    run_driver(out, scenarios, SdcDriver::Policy(&mut policy), cfg)
+    run_driver(out, scenarios, SdcDriver::Policy(&mut policy), cfg, backend)
 }
 
 /// What the report says about the run besides the numbers.

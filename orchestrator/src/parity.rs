@@ -1,0 +1,131 @@
+//! `orchestrator parity`: the same episodes and driver on the native simulator and on the
+//! real Waymax; writes the per-step differences (`parity_steps.csv`) and the verdict with
+//! each backend's speed (`parity.json`), prints a summary, exits 1 beyond tolerance.
+
+use std::process::ExitCode;
+
+use anyhow::Context;
+use eval::parity::{
+    run_parity, write_steps_csv, LOG_DIVERGENCE_TOL_M, POSE_TOL_M, VEL_TOL_MPS, YAW_TOL_RAD,
+};
+use eval::{EvalConfig, NativeBackend, SdcDriver, StepBackend};
+
+use crate::cli::ParityArgs;
+use crate::policy::CqlPolicy;
+
+pub fn run(args: &ParityArgs) -> anyhow::Result<ExitCode> {
+    let files = womd::expand_paths(&args.data)?;
+    let mut ids = std::collections::BTreeSet::new();
+    for item in womd::read_scenarios(&files, womd::ReadOptions::default()) {
+        ids.insert(item?.1.id);
+    }
+    let all: Vec<String> = ids.into_iter().collect();
+    let chosen = eval::sample_ids(&all, args.episodes.unwrap_or(all.len()), args.seed);
+    let scenarios = crate::stages::data::load_scenarios(&files, &chosen.iter().cloned().collect())?;
+    let mut waymax = crate::backend::make("waymax", args.python.as_deref())?;
+    let mut native = NativeBackend;
+    let cfg = EvalConfig {
+        batch_size: args.batch_size,
+        seed: args.seed,
+        ..EvalConfig::default()
+    };
+    let mut policy;
+    let (driver, driver_name) = match &args.agent {
+        Some(spec) => {
+            let (name, dir) = spec
+                .split_once('=')
+                .with_context(|| format!("--agent {spec}: expected NAME=DIR"))?;
+            let device = learn::device::select(&args.device)?;
+            let agent = learn::train::load_agent(std::path::Path::new(dir), device)
+                .with_context(|| format!("loading {dir}"))?;
+            policy = CqlPolicy {
+                agent,
+                name: name.to_string(),
+            };
+            (SdcDriver::Policy(&mut policy), name.to_string())
+        }
+        None => {
+            let d = match args.driver.as_str() {
+                "expert_actions" => SdcDriver::ExpertActions,
+                "expert_log" => SdcDriver::ExpertLog,
+                "constant_velocity" => SdcDriver::ConstantVelocity,
+                other => anyhow::bail!(
+                    "--driver {other}: expected expert_actions, expert_log or constant_velocity"
+                ),
+            };
+            (d, args.driver.clone())
+        }
+    };
+    eprintln!(
+        "parity: {} episodes, driver {driver_name}, batches of {}",
+        scenarios.len(),
+        args.batch_size
+    );
+    let report = run_parity(&scenarios, driver, &cfg, &mut native, waymax.as_mut())
+        .context("running both backends")?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    write_steps_csv(&args.out.join("parity_steps.csv"), &report.steps)?;
+    let doc = serde_json::json!({
+        "data": args.data,
+        "episodes": chosen,
+        "seed": args.seed,
+        "driver": driver_name,
+        "batch_size": args.batch_size,
+        "tolerances": {"pose_m": POSE_TOL_M, "yaw_rad": YAW_TOL_RAD, "vel_mps": VEL_TOL_MPS, "log_divergence_m": LOG_DIVERGENCE_TOL_M, "flags": "exact"},
+        "summary": report.summary,
+        "timings": report.timings,
+        "skipped": report.skipped,
+        "backends": [native.describe(), waymax.describe()],
+    });
+    let json_path = args.out.join("parity.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&doc)?)
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    let s = &report.summary;
+    println!(
+        "{} episodes, {} steps compared ({} vs {})",
+        s.episodes, s.steps, report.backends[0], report.backends[1]
+    );
+    println!(
+        "pose: SDC max {:.3e} m / {:.3e} rad / {:.3e} m/s; all objects max {:.3e} m / {:.3e} rad / {:.3e} m/s; validity mismatches {}",
+        s.max_sdc_pos_m,
+        s.max_sdc_yaw_rad,
+        s.max_sdc_vel_mps,
+        s.max_pos_m,
+        s.max_yaw_rad,
+        s.max_vel_mps,
+        s.valid_mismatches
+    );
+    println!(
+        "metrics: overlap {} / offroad {} / kinematic_infeasibility {} object-step mismatches; log_divergence max |diff| {:.3e} m ({} validity mismatches); SDC flag mismatch at {} steps",
+        s.overlap_mismatches,
+        s.offroad_mismatches,
+        s.kinematic_infeasibility_mismatches,
+        s.max_log_divergence_abs,
+        s.log_divergence_valid_mismatches,
+        s.sdc_flag_mismatch_steps
+    );
+    for t in &report.timings {
+        println!(
+            "speed: {:<6} metrics {:<4} {:>10.1} scenario-steps/s ({:.2} s, compile {:.1} s)",
+            t.backend, t.metrics, t.scenario_steps_per_s, t.seconds, t.compile_seconds
+        );
+    }
+    for (id, why) in &report.skipped {
+        println!("skipped {id}: {why}");
+    }
+    println!(
+        "{} (pose {POSE_TOL_M:e} m, {YAW_TOL_RAD:e} rad, {VEL_TOL_MPS:e} m/s; 0/1 metrics exact); details in {}",
+        if s.within_tolerance {
+            "within tolerance"
+        } else {
+            "BEYOND TOLERANCE"
+        },
+        args.out.display()
+    );
+    Ok(if s.within_tolerance {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
