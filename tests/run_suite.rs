@@ -160,3 +160,43 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     }
     out
 }
+
+#[test]
+fn waymax_backend_without_waymax_says_how_to_install_it() {
+    // A fresh venv of the project's Python with nothing in it.
+    let tmp = tempfile::tempdir().unwrap();
+    let venv = tmp.path().join("empty-venv");
+    let status = Command::new(root().join(".venv/bin/python"))
+        .args(["-m", "venv", "--without-pip"])
+        .arg(&venv)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    for args in [
+        vec!["eval", "--data", "unused.tfrecord", "--out"],
+        vec!["parity", "--data", "unused.tfrecord", "--out"],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+            .current_dir(root())
+            .args(&args)
+            .arg(tmp.path().join("out"))
+            .args(["--backend", "waymax"].iter().filter(|_| args[0] == "eval"))
+            .arg("--python")
+            .arg(&venv)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}: {stderr}", args[0]);
+        for needle in [
+            "git+https://github.com/waymo-research/waymax.git",
+            "--backend native",
+            "default",
+        ] {
+            assert!(
+                stderr.contains(needle),
+                "{}: missing `{needle}` in {stderr}",
+                args[0]
+            );
+        }
+    }
+}

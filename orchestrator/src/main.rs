@@ -78,6 +78,13 @@ fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {
 
 fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
     use stages::evaluate::{eval_config, run_agent, run_driver, write_results, RunFacts};
+    let backend_name = args
+        .backend
+        .backend
+        .clone()
+        .unwrap_or_else(|| eval::backend::NATIVE.to_string());
+    // First, so a missing Waymax is reported before any data is read.
+    let mut backend = backend::make(&backend_name, args.backend.python.as_deref())?;
     let device = learn::device::select(&args.device)?;
     let files = womd::expand_paths(&args.data)?;
     let mut ids = std::collections::BTreeSet::new();
@@ -92,13 +99,8 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
         batch_size: 64,
         bootstrap_resamples: 1000,
         log_episodes: 0,
-        backend: args
-            .backend
-            .backend
-            .clone()
-            .unwrap_or_else(|| eval::backend::NATIVE.to_string()),
+        backend: backend_name,
     };
-    let mut backend = backend::make(&section.backend, args.backend.python.as_deref())?;
     backend::record(&args.out, backend.as_ref())?;
     if !["log_replay", "idm"].contains(&section.sim_agents.as_str()) {
         anyhow::bail!("--sim-agents must be log_replay or idm");

@@ -14,6 +14,7 @@ use crate::cli::ParityArgs;
 use crate::policy::CqlPolicy;
 
 pub fn run(args: &ParityArgs) -> anyhow::Result<ExitCode> {
+    let mut waymax = crate::backend::make("waymax", args.python.as_deref())?;
     let files = womd::expand_paths(&args.data)?;
     let mut ids = std::collections::BTreeSet::new();
     for item in womd::read_scenarios(&files, womd::ReadOptions::default()) {
@@ -22,7 +23,6 @@ pub fn run(args: &ParityArgs) -> anyhow::Result<ExitCode> {
     let all: Vec<String> = ids.into_iter().collect();
     let chosen = eval::sample_ids(&all, args.episodes.unwrap_or(all.len()), args.seed);
     let scenarios = crate::stages::data::load_scenarios(&files, &chosen.iter().cloned().collect())?;
-    let mut waymax = crate::backend::make("waymax", args.python.as_deref())?;
     let mut native = NativeBackend;
     let cfg = EvalConfig {
         batch_size: args.batch_size,

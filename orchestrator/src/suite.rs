@@ -103,6 +103,8 @@ pub fn score_only(
 pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     let started = Instant::now();
     let device = learn::device::select(&cfg.train.device)?;
+    // Before any stage: a missing Waymax should not surface after hours of training.
+    let mut backend = crate::backend::make(&cfg.eval.backend, paths.python.as_deref())?;
     let work = &paths.work;
     let Prepared {
         index,
@@ -164,7 +166,6 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         "eval-{}",
         &stable_hash(&[&store_key, &json(&cfg.eval)?, &json(&cfg.train)?])[..12]
     ));
-    let mut backend = crate::backend::make(&cfg.eval.backend, paths.python.as_deref())?;
     let mut records = Vec::new();
     let pb = progress::bar("evaluate", (2 + runs.len()) as u64);
     let refs = [
