@@ -45,5 +45,8 @@ if ! "$PYO3_PYTHON" -c 'import sysconfig, os, sys; d = sysconfig.get_config_var(
         exit 1
     fi
 fi
-# Appended: any LD_LIBRARY_PATH entry precedes the system folders, and torch's own libraries stay first.
-export LD_LIBRARY_PATH="${LD_LIBRARY_PATH:+$LD_LIBRARY_PATH:}$PY_LIBDIR"
+# Appended (torch's own libraries stay first); a system folder the loader searches anyway is left out.
+case "$PY_LIBDIR" in
+    ""|/usr/lib|/usr/lib64|/usr/lib/x86_64-linux-gnu|/usr/lib/aarch64-linux-gnu) ;;
+    *) export LD_LIBRARY_PATH="${LD_LIBRARY_PATH:+$LD_LIBRARY_PATH:}$PY_LIBDIR" ;;
+esac
