@@ -27,6 +27,8 @@ pub struct SuitePaths {
     pub results: PathBuf,
     /// The published table to compare with.
     pub published: PathBuf,
+    /// The venv of the Waymax backend's interpreter (`--python`), when eval.backend is waymax.
+    pub python: Option<PathBuf>,
 }
 
 fn git_revision() -> String {
@@ -101,6 +103,8 @@ pub fn score_only(
 pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     let started = Instant::now();
     let device = learn::device::select(&cfg.train.device)?;
+    // Before any stage: a missing Waymax should not surface after hours of training.
+    let mut backend = crate::backend::make(&cfg.eval.backend, paths.python.as_deref())?;
     let work = &paths.work;
     let Prepared {
         index,
@@ -175,6 +179,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
             &eval_scenarios,
             driver,
             &eval_config(&cfg.eval, 0, &keep),
+            backend.as_mut(),
         )?);
         pb.inc(1);
     }
@@ -190,6 +195,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
             dir,
             &eval_config(&cfg.eval, *seed, &keep),
             device,
+            backend.as_mut(),
         )?);
         pb.inc(1);
     }
@@ -201,7 +207,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         .map(|(name, _, dir)| (name.to_string(), dir.join("curves_loss.png")))
         .collect();
     let header = format!(
-        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}\n- device: {}; git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
+        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}; backend: {}\n- device: {}; git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
         cfg.name,
         cfg.name,
         cfg.seed,
@@ -211,6 +217,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         index.validation.len(),
         index.eval.len(),
         cfg.eval.sim_agents,
+        backend.name(),
         learn::device::describe(device),
         git_revision(),
         started.elapsed().as_secs_f64() / 60.0,
@@ -229,6 +236,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         paths.results.join("config.yaml"),
         serde_yaml::to_string(cfg)?,
     )?;
+    crate::backend::record(&paths.results, backend.as_ref())?;
     println!("results in {}", paths.results.display());
     Ok(())
 }
@@ -250,5 +258,6 @@ pub fn default_paths(
         work: work.unwrap_or_else(|| PathBuf::from("runs").join(name)),
         results: results.unwrap_or_else(|| PathBuf::from("results").join(name)),
         published,
+        python: None,
     }
 }
