@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use features::layout::{Observation, AGENTS, KEYS, MAP};
 use features::sampler::{Batch, Sampler, ScenarioSampler, TimestepSampler, UniformSampler};
+use features::store::stats::from_fixed;
 use features::store::{build_store, Dataset, StatSums, StoreConfig, VecSource};
 use features::testing::road_scene;
 use features::transitions::featurize_scenario;
@@ -132,13 +133,14 @@ fn statistics_cover_valid_training_entries_only() {
     }
     let got = ds.stat_sums();
     for e in 0..features::FEATURE_LEN {
+        // Exact sums: the shards' merged sums equal one pass over the records.
         assert_eq!(got.count[e], want.count[e]);
-        assert!((got.sum[e] - want.sum[e]).abs() <= 1e-9 * want.sum[e].abs().max(1.0));
-        assert!((got.sum_sq[e] - want.sum_sq[e]).abs() <= 1e-9 * want.sum_sq[e].abs().max(1.0));
+        assert_eq!(got.sum[e], want.sum[e]);
+        assert_eq!(got.sum_sq[e], want.sum_sq[e]);
     }
     // Padding excluded: a row's count is the number of observations where that row is valid.
     let row15_x = KEYS[AGENTS].feature_offset + 15 * KEYS[AGENTS].cols;
-    assert_eq!(got.count[row15_x], agent_row15_valid);
+    assert_eq!(got.count[row15_x] as f64, agent_row15_valid);
     assert!(agent_row15_valid > 0.0);
     // Scenes have at most 3 × 12 lanes, so map row 63 is always padding: mean 0, std 1.
     let norm = ds.normalization();
@@ -148,8 +150,9 @@ fn statistics_cover_valid_training_entries_only() {
         (0.0, 0.0, 1.0)
     );
     // The ego speed statistics equal the plain mean over training states.
-    let n = want.count[0];
-    assert!((norm.mean[0] as f64 - want.sum[0] / n).abs() < 1e-5);
+    let n = want.count[0] as f64;
+    let plain_mean = from_fixed(want.sum[0]) / n;
+    assert!((norm.mean[0] as f64 - plain_mean).abs() < 1e-5);
     assert!(norm.std[0] > 0.1);
 }
 
@@ -426,6 +429,74 @@ fn missing_scores_are_errors_not_defaults() {
     let err = ScenarioSampler::new(&ds, &train, &HashMap::new(), 16, 1).unwrap_err();
     assert!(
         matches!(err, FeaturesError::MissingScore { step: None, .. }),
+        "{err}"
+    );
+}
+
+#[test]
+fn parts_merge_into_the_store_one_build_makes() {
+    use features::store::{build_part, merge_parts};
+    let full = tempfile::tempdir().unwrap();
+    build(full.path());
+    for n in [1usize, 2, 3] {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut parts = Vec::new();
+        // Built in reverse order: the merge may not depend on which part came first.
+        for i in (0..n).rev() {
+            let p = womd::Partition::new(i, n).unwrap();
+            let dir = tmp.path().join(p.stem());
+            let keep = move |id: &str| p.contains(id);
+            let done = build_part(
+                &dir,
+                &p.to_string(),
+                &source(),
+                &keep,
+                &config(),
+                &|_| {},
+                &AtomicBool::new(false),
+            )
+            .unwrap();
+            assert!(done);
+            // A second run of the same part finds it finished and leaves it as it is.
+            let before = dir_files(&dir);
+            build_part(
+                &dir,
+                "again",
+                &source(),
+                &keep,
+                &config(),
+                &|_| {},
+                &AtomicBool::new(false),
+            )
+            .unwrap();
+            assert_eq!(dir_files(&dir), before);
+            parts.push(dir);
+        }
+        let out = tmp.path().join("merged");
+        let report = merge_parts(&parts, &out).unwrap();
+        assert_eq!((report.parts, report.scenarios), (n, 12));
+        assert_eq!(dir_files(&out), dir_files(full.path()), "{n} parts");
+        assert_eq!(
+            Dataset::open(&out).unwrap().normalization(),
+            Dataset::open(full.path()).unwrap().normalization()
+        );
+    }
+    // The same part twice duplicates its scenarios: refused.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("all");
+    build_part(
+        &dir,
+        "0/1",
+        &source(),
+        &|_: &str| true,
+        &config(),
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    let err = merge_parts(&[dir.clone(), dir], &tmp.path().join("m")).unwrap_err();
+    assert!(
+        matches!(err, FeaturesError::DuplicateScenario { .. }),
         "{err}"
     );
 }

@@ -9,9 +9,11 @@
 //! - [`write`](mod@write): [`Scenario`] → proto bytes → TFRecord.
 //! - [`reader`]: [`read_scenarios`] over many files, with skip-corrupt reports.
 //! - [`summary`]: what `inspect` prints.
+//! - [`partition`]: which scenarios a `--shard i/N` run takes (by id).
 
 pub mod decode;
 pub mod error;
+pub mod partition;
 pub mod proto;
 pub mod reader;
 pub mod scenario;
@@ -23,6 +25,7 @@ pub mod write;
 
 pub use decode::{decode_record, PayloadChoice};
 pub use error::{Result, WomdError};
+pub use partition::Partition;
 pub use reader::{read_scenarios, FileReport, ReadOptions, ScenarioReader};
 pub use scenario::*;
 pub use shards::expand_paths;

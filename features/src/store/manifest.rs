@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{io_err, FeaturesError, Result};
 
 /// Version of the on-disk format; bump on any layout change.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Manifest file name inside a store directory.
 pub const MANIFEST_FILE: &str = "manifest.json";
 
