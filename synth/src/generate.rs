@@ -11,6 +11,7 @@ use crate::stats::{ActionSample, ActionStats, SynthSummary};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -149,19 +150,23 @@ pub fn shard_name(k: usize, n: usize) -> String {
     format!("synth.tfrecord-{k:05}-of-{n:05}")
 }
 
-/// Per-scenario result kept after encoding (the scenario itself is dropped).
-struct Encoded {
-    bytes: Vec<u8>,
-    id: String,
-    family: Family,
-    event: Event,
-    event_step: Option<i64>,
-    attempts: usize,
-    rejections: Vec<String>,
-    actions: Vec<ActionSample>,
+/// Per-scenario result kept after encoding (the scenario itself is dropped): what the corpus
+/// files and the summary need, in a form a part file can carry between machines.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct Encoded {
+    pub index: usize,
+    #[serde(skip)]
+    pub bytes: Vec<u8>,
+    pub id: String,
+    pub family: Family,
+    pub event: Event,
+    pub event_step: Option<i64>,
+    pub attempts: usize,
+    pub rejections: Vec<String>,
+    pub actions: Vec<ActionSample>,
 }
 
-fn encode(cfg: &SynthConfig, index: usize) -> Result<Encoded> {
+pub(crate) fn encode(cfg: &SynthConfig, index: usize) -> Result<Encoded> {
     let g = generate_scenario(cfg, index)?;
     let bytes = womd::encode_scenario(&g.scenario).map_err(|e| SynthError::Write {
         path: PathBuf::new(),
@@ -183,6 +188,7 @@ fn encode(cfg: &SynthConfig, index: usize) -> Result<Encoded> {
         })
         .collect();
     Ok(Encoded {
+        index,
         bytes,
         id: g.scenario.id,
         family: g.family,
@@ -208,18 +214,9 @@ where
     F: Fn(Progress) + Sync,
 {
     cfg.validate()?;
-    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
-    let n_shards = cfg.num_shards();
     let done = AtomicUsize::new(0);
-    let mut shards = Vec::new();
-    let mut families: BTreeMap<String, usize> = BTreeMap::new();
-    let mut events: BTreeMap<String, usize> = BTreeMap::new();
-    let mut rejections: BTreeMap<String, usize> = BTreeMap::new();
-    let mut attempts = 0;
-    let mut samples = Vec::new();
-    let csv_path = out_dir.join("events.csv");
-    let mut csv = String::from("scenario_id,map_family,event,event_step\n");
-    for k in 0..n_shards {
+    let mut corpus = CorpusWriter::new(cfg, out_dir)?;
+    for k in 0..cfg.num_shards() {
         let lo = k * cfg.shard_size;
         let hi = ((k + 1) * cfg.shard_size).min(cfg.scenarios);
         let batch: Vec<Result<Encoded>> = (lo..hi)
@@ -234,61 +231,136 @@ where
                 r
             })
             .collect();
-        let path = out_dir.join(shard_name(k, n_shards));
-        let mut w = TfRecordWriter::create(&path).map_err(|e| SynthError::Write {
-            path: path.clone(),
-            scenario_id: String::new(),
-            reason: e.to_string(),
-        })?;
         for item in batch {
-            let e = item?;
-            w.write_record(&e.bytes).map_err(|err| SynthError::Write {
-                path: path.clone(),
-                scenario_id: e.id.clone(),
-                reason: err.to_string(),
-            })?;
-            *families.entry(e.family.name().into()).or_default() += 1;
-            *events.entry(e.event.name().into()).or_default() += 1;
-            attempts += e.attempts;
-            for r in &e.rejections {
-                let key = r.split(':').next().unwrap_or(r).to_string();
-                *rejections.entry(key).or_default() += 1;
-            }
-            csv.push_str(&format!(
-                "{},{},{},{}\n",
-                e.id,
-                e.family.name(),
-                e.event.name(),
-                e.event_step.map_or(String::new(), |s| s.to_string())
-            ));
-            samples.extend(e.actions);
+            corpus.push(item?)?;
         }
-        w.finish().map_err(|e| SynthError::Write {
-            path: path.clone(),
-            scenario_id: String::new(),
+    }
+    corpus.finish()
+}
+
+/// Writes encoded scenarios, pushed in index order, as the corpus files, and gathers the summary.
+pub(crate) struct CorpusWriter<'a> {
+    cfg: &'a SynthConfig,
+    out_dir: &'a Path,
+    next_index: usize,
+    writer: Option<(PathBuf, TfRecordWriter<std::io::BufWriter<std::fs::File>>)>,
+    shards: Vec<PathBuf>,
+    families: BTreeMap<String, usize>,
+    events: BTreeMap<String, usize>,
+    rejections: BTreeMap<String, usize>,
+    attempts: usize,
+    samples: Vec<ActionSample>,
+    csv: String,
+}
+
+fn write_err(path: &Path, id: &str) -> impl FnOnce(womd::WomdError) -> SynthError {
+    let (path, id) = (path.to_path_buf(), id.to_string());
+    move |e| SynthError::Write {
+        path,
+        scenario_id: id,
+        reason: e.to_string(),
+    }
+}
+
+impl<'a> CorpusWriter<'a> {
+    pub fn new(cfg: &'a SynthConfig, out_dir: &'a Path) -> Result<Self> {
+        std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
+        Ok(Self {
+            cfg,
+            out_dir,
+            next_index: 0,
+            writer: None,
+            shards: Vec::new(),
+            families: BTreeMap::new(),
+            events: BTreeMap::new(),
+            rejections: BTreeMap::new(),
+            attempts: 0,
+            samples: Vec::new(),
+            csv: String::from("scenario_id,map_family,event,event_step\n"),
+        })
+    }
+
+    fn close_shard(&mut self) -> Result<()> {
+        if let Some((path, w)) = self.writer.take() {
+            w.finish().map_err(write_err(&path, ""))?;
+            self.shards.push(path);
+        }
+        Ok(())
+    }
+
+    /// Appends scenario `e.index`, which must be the next index of the corpus.
+    pub fn push(&mut self, e: Encoded) -> Result<()> {
+        if e.index != self.next_index {
+            return Err(SynthError::Config {
+                field: "scenarios",
+                reason: format!(
+                    "scenario {} ({}) arrived where scenario {} was due",
+                    e.index, e.id, self.next_index
+                ),
+            });
+        }
+        if e.index % self.cfg.shard_size == 0 {
+            self.close_shard()?;
+            let k = e.index / self.cfg.shard_size;
+            let path = self.out_dir.join(shard_name(k, self.cfg.num_shards()));
+            let w = TfRecordWriter::create(&path).map_err(write_err(&path, ""))?;
+            self.writer = Some((path, w));
+        }
+        if let Some((path, w)) = self.writer.as_mut() {
+            w.write_record(&e.bytes).map_err(write_err(path, &e.id))?;
+        }
+        *self.families.entry(e.family.name().into()).or_default() += 1;
+        *self.events.entry(e.event.name().into()).or_default() += 1;
+        self.attempts += e.attempts;
+        for r in &e.rejections {
+            let key = r.split(':').next().unwrap_or(r).to_string();
+            *self.rejections.entry(key).or_default() += 1;
+        }
+        self.csv.push_str(&format!(
+            "{},{},{},{}\n",
+            e.id,
+            e.family.name(),
+            e.event.name(),
+            e.event_step.map_or(String::new(), |s| s.to_string())
+        ));
+        self.samples.extend(e.actions);
+        self.next_index += 1;
+        Ok(())
+    }
+
+    /// Closes the last shard and writes `events.csv` and `summary.json`.
+    pub fn finish(mut self) -> Result<SynthSummary> {
+        if self.next_index != self.cfg.scenarios {
+            return Err(SynthError::Config {
+                field: "scenarios",
+                reason: format!(
+                    "{} of {} scenarios were written",
+                    self.next_index, self.cfg.scenarios
+                ),
+            });
+        }
+        self.close_shard()?;
+        let csv_path = self.out_dir.join("events.csv");
+        std::fs::File::create(&csv_path)
+            .and_then(|mut f| f.write_all(self.csv.as_bytes()))
+            .map_err(io_err(&csv_path))?;
+        let summary = SynthSummary {
+            scenarios: self.cfg.scenarios,
+            seed: self.cfg.seed,
+            shards: self.shards,
+            events_csv: csv_path,
+            families: self.families,
+            events: self.events,
+            attempts: self.attempts,
+            rejections: self.rejections,
+            actions: ActionStats::from_samples(&self.samples),
+        };
+        let summary_path = self.out_dir.join("summary.json");
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| SynthError::Summary {
+            path: summary_path.clone(),
             reason: e.to_string(),
         })?;
-        shards.push(path);
+        std::fs::write(&summary_path, json).map_err(io_err(&summary_path))?;
+        Ok(summary)
     }
-    std::fs::File::create(&csv_path)
-        .and_then(|mut f| f.write_all(csv.as_bytes()))
-        .map_err(io_err(&csv_path))?;
-    let summary = SynthSummary {
-        scenarios: cfg.scenarios,
-        seed: cfg.seed,
-        shards,
-        events_csv: csv_path,
-        families,
-        events,
-        attempts,
-        rejections,
-        actions: ActionStats::from_samples(&samples),
-    };
-    let summary_path = out_dir.join("summary.json");
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| SynthError::Summary {
-        path: summary_path.clone(),
-        reason: e.to_string(),
-    })?;
-    std::fs::write(&summary_path, json).map_err(io_err(&summary_path))?;
-    Ok(summary)
 }

@@ -11,7 +11,8 @@
 //! SDC's reactive driver at 10 Hz; [`record`] logs 91 steps into a [`womd::Scenario`];
 //! [`checks`] rejects logs with a collision, an off-road moving vehicle or (mundane
 //! scenarios) an expert action outside the action box, using `sim`'s metrics, and the
-//! attempt is regenerated. Every scenario draws from its own generator seeded by
+//! attempt is regenerated. [`parts`] generates the corpus as `--shard i/N` parts on
+//! many machines and merges them into the same files. Every scenario draws from its own generator seeded by
 //! (seed, index, attempt), so generation is parallel and still byte-identical.
 
 pub mod agents;
@@ -21,6 +22,7 @@ pub mod error;
 pub mod generate;
 pub mod geom;
 pub mod map;
+pub mod parts;
 pub mod record;
 pub mod scene;
 pub mod signals;

@@ -108,7 +108,7 @@ pub struct ActionStats {
 }
 
 /// One SDC transition as the statistics see it.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ActionSample {
     pub accel: f32,
     pub curvature: f32,
