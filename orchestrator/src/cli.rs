@@ -30,6 +30,12 @@ pub enum Command {
     Score(ScoreArgs),
     /// Closed-loop evaluation of trained agents (and the reference rows) on held-out scenarios.
     Eval(EvalArgs),
+    /// One part of a stage, `--shard I/N` (what a cluster task runs; see docs/cluster.md).
+    #[command(subcommand)]
+    Shard(crate::cluster::ShardCommand),
+    /// Merge a stage's parts into the folder a one-machine run writes.
+    #[command(subcommand)]
+    Merge(crate::cluster::MergeCommand),
 }
 
 #[derive(Debug, Args)]

@@ -2,6 +2,7 @@
 //! one stage, prints the error chain and sets the exit code; the work is in the library crates.
 
 mod cli;
+mod cluster;
 mod config;
 mod inspect;
 mod policy;
@@ -38,6 +39,8 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::RunSuite(args) => run_suite(&args),
         cli::Command::Eval(args) => eval_cmd(&args),
         cli::Command::Score(args) => score_cmd(&args),
+        cli::Command::Shard(cmd) => cluster::shard(&cmd),
+        cli::Command::Merge(cmd) => cluster::merge(&cmd),
     }
 }
 

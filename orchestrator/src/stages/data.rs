@@ -11,10 +11,16 @@ use super::{is_done, json, mark_done, stable_hash, stage_dir};
 use crate::config::SplitConfig;
 use crate::progress;
 
-/// Generates the synthetic corpus into `<root>/synth-<key>` (skipped when already there).
-pub fn synth_stage(root: &Path, cfg: &synth::SynthConfig) -> anyhow::Result<PathBuf> {
+/// The synth stage's key and folder `<root>/synth-<key>`.
+pub fn synth_dir(root: &Path, cfg: &synth::SynthConfig) -> anyhow::Result<(String, PathBuf)> {
     let key = stable_hash(&["synth", &json(cfg)?]);
     let dir = stage_dir(root, "synth", &key);
+    Ok((key, dir))
+}
+
+/// Generates the synthetic corpus into `<root>/synth-<key>` (skipped when already there).
+pub fn synth_stage(root: &Path, cfg: &synth::SynthConfig) -> anyhow::Result<PathBuf> {
+    let (key, dir) = synth_dir(root, cfg)?;
     if is_done(&dir, &key) {
         return Ok(dir);
     }
@@ -30,9 +36,15 @@ pub fn generate(cfg: &synth::SynthConfig, dir: &Path) -> anyhow::Result<synth::S
     let summary = synth::generate(cfg, dir, |p| pb.set_position(p.done as u64))
         .with_context(|| format!("generating the synthetic corpus in {}", dir.display()))?;
     pb.finish();
-    write_action_histograms(&summary, dir)?;
-    std::fs::write(dir.join("report.txt"), synth::report(&summary))?;
+    write_corpus_report(&summary, dir)?;
     Ok(summary)
+}
+
+/// The figures and report beside a generated corpus.
+pub fn write_corpus_report(summary: &synth::SynthSummary, dir: &Path) -> anyhow::Result<()> {
+    write_action_histograms(summary, dir)?;
+    std::fs::write(dir.join("report.txt"), synth::report(summary))?;
+    Ok(())
 }
 
 /// PNG histograms (log counts) of the expert SDC actions, on the rarity score's bin edges.

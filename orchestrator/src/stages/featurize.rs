@@ -34,16 +34,26 @@ impl ScenarioSource for Kept<'_> {
     }
 }
 
+/// The store stage's key, folder and resolved config (training ids from the split).
+pub fn store_stage(
+    root: &Path,
+    index: &Index,
+    cfg: &StoreConfig,
+) -> anyhow::Result<(String, PathBuf, StoreConfig)> {
+    let mut cfg = cfg.clone();
+    cfg.train_scenarios = Some(index.train.clone());
+    let key = stable_hash(&["featurize", &index.key()?, &json(&cfg)?]);
+    let dir = stage_dir(root, "store", &key);
+    Ok((key, dir, cfg))
+}
+
 /// Builds (or resumes) the store of the index's training and validation scenarios.
 pub fn featurize_stage(
     root: &Path,
     index: &Index,
     cfg: &StoreConfig,
 ) -> anyhow::Result<(PathBuf, Dataset)> {
-    let mut cfg = cfg.clone();
-    cfg.train_scenarios = Some(index.train.clone());
-    let key = stable_hash(&["featurize", &index.key()?, &json(&cfg)?]);
-    let dir = stage_dir(root, "store", &key);
+    let (key, dir, cfg) = store_stage(root, index, cfg)?;
     if !is_done(&dir, &key) {
         let keep: BTreeSet<String> = index.train.union(&index.validation).cloned().collect();
         let source = Kept {

@@ -1,0 +1,90 @@
+//! `shard train` (one agent, one seed: a GPU task on a cluster) and `shard plan`.
+
+use anyhow::{bail, Context as _};
+
+use super::index::load_index;
+use super::Context;
+use crate::progress;
+use crate::stages::featurize::featurize_stage;
+use crate::stages::score::{score_stage, Scores};
+use crate::stages::stable_hash;
+use crate::stages::train::{train_agent, AGENTS};
+
+/// The finished store and the scores of the suite (scoring runs here if it has not yet).
+pub(super) fn store_and_scores(
+    ctx: &Context,
+    device: tch::Device,
+) -> anyhow::Result<(features::store::Dataset, String, Scores, Vec<usize>)> {
+    let (index, events) = load_index(ctx)?;
+    let (store_dir, ds) = featurize_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
+    let store_key = stable_hash(&["store", &store_dir.display().to_string()]);
+    let cfg = &ctx.cfg;
+    let scores = score_stage(
+        &ctx.work,
+        &store_key,
+        &ds,
+        &index,
+        &cfg.scoring,
+        &cfg.scouts,
+        cfg.seed,
+        events.as_deref(),
+        device,
+        &[scoring::ScoreKind::Hybrid],
+    )?;
+    let validation = index
+        .validation
+        .iter()
+        .filter_map(|id| ds.scenario_index(id))
+        .collect();
+    Ok((ds, store_key, scores, validation))
+}
+
+pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
+    let Some(def) = AGENTS.iter().find(|a| a.name == agent) else {
+        bail!(
+            "unknown agent `{agent}` (agents: {})",
+            AGENTS.map(|a| a.name).join(", ")
+        );
+    };
+    let device = learn::device::select(&ctx.cfg.train.device)?;
+    let (ds, store_key, scores, validation) = store_and_scores(ctx, device)?;
+    let pb = progress::bar("train", ctx.cfg.train.cql.steps);
+    let dir = train_agent(
+        &ctx.work,
+        &store_key,
+        &ds,
+        &validation,
+        &scores,
+        def,
+        &ctx.cfg.train,
+        seed,
+        device,
+        &pb,
+    )
+    .with_context(|| format!("training {agent} seed {seed}"))?;
+    pb.finish_and_clear();
+    println!("trained {agent} seed {seed}: {}", dir.display());
+    Ok(())
+}
+
+/// Scores the store in one process (the scouts are trained here, on a GPU when there is one).
+pub fn score(ctx: &Context) -> anyhow::Result<()> {
+    let device = learn::device::select(&ctx.cfg.train.device)?;
+    let (_, _, scores, _) = store_and_scores(ctx, device)?;
+    println!("scores in {}", scores.dir.display());
+    Ok(())
+}
+
+pub fn plan(ctx: &Context, seeds: Option<usize>) -> anyhow::Result<()> {
+    let n = seeds.unwrap_or(ctx.cfg.seeds);
+    let plan = serde_json::json!({
+        "name": ctx.cfg.name,
+        "work_dir": ctx.work,
+        "synth": ctx.data.is_none(),
+        "agents": AGENTS.map(|a| a.name),
+        "seeds": (0..n as u64).map(|k| ctx.cfg.seed + k).collect::<Vec<_>>(),
+        "device": ctx.cfg.train.device,
+    });
+    println!("{}", serde_json::to_string_pretty(&plan)?);
+    Ok(())
+}
