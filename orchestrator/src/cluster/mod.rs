@@ -32,6 +32,8 @@ pub enum ShardCommand {
     Train(TrainArgs),
     /// Print what the launcher needs to plan a run (JSON): stages, agents, seeds.
     Plan(PlanArgs),
+    /// List the input scenarios and the split once, for the parts to share.
+    Index(SuiteOnly),
 }
 
 #[derive(Debug, Subcommand)]
@@ -58,6 +60,12 @@ pub struct MergeArgs {
     /// How many parts there are (all of them must be finished).
     #[arg(long, value_name = "N")]
     pub shards: usize,
+    #[command(flatten)]
+    pub suite: SuiteArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct SuiteOnly {
     #[command(flatten)]
     pub suite: SuiteArgs,
 }
@@ -119,6 +127,15 @@ pub fn shard(cmd: &ShardCommand) -> anyhow::Result<ExitCode> {
         ShardCommand::Featurize(a) => featurize::part(&Context::new(&a.suite)?, a.shard),
         ShardCommand::Train(a) => train::one(&Context::new(&a.suite)?, &a.agent, a.seed),
         ShardCommand::Plan(a) => train::plan(&Context::new(&a.suite)?, a.seeds),
+        ShardCommand::Index(a) => index::load_index(&Context::new(&a.suite)?).map(|(i, _)| {
+            println!(
+                "index: {} scenarios ({} train, {} validation, {} evaluation)",
+                i.ids.len(),
+                i.train.len(),
+                i.validation.len(),
+                i.eval.len()
+            );
+        }),
     }?;
     Ok(ExitCode::SUCCESS)
 }
