@@ -3,8 +3,8 @@
     python -m cluster.run_suite --address ray://HEAD:10001 --preset paper \\
         --work-dir /shared/runs/paper --shards 64
 
-Order: synth parts → merge → index → featurize parts → merge → scores (one task; the scouts
-train there, on a GPU when the cluster has one) → one training task per agent and seed (one
+Order: synth parts → merge → index → featurize parts → merge → score parts (heuristic scores,
+rarity histograms) → merge (the scouts train there, on a GPU when the cluster has one) → one training task per agent and seed (one
 GPU each when there are GPUs) → `run-suite` on the finished stages, which finds everything
 cached, evaluates and writes the table. The work folder and the repository must be on storage
 every node sees at the same path.
@@ -116,6 +116,7 @@ class Pipeline:
         """Scores, training, and the evaluation and report of run-suite."""
         g = 1 if gpus else 0
         print("score", flush=True)
+        self.run(self.parts("score"))
         self.run([self.merge("score")], num_gpus=g)
         print(f"train ({len(plan['agents'])} agents x {len(plan['seeds'])} seeds, {'GPU' if gpus else 'CPU'})", flush=True)
         steps = [

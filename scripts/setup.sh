@@ -3,6 +3,9 @@
 # - a project venv at .venv (Python packages the project uses: numpy for the PyTorch reference,
 #   torch==2.13.0 whose bundled libtorch the tch-based learner links against);
 # - LIBTORCH_USE_PYTORCH=1 so torch-sys finds that libtorch, and LD_LIBRARY_PATH for running.
+# - a second venv at .venv-cluster for the Ray launcher and its tests (cluster/, docs/cluster.md):
+#   ray and pytest only, kept apart from the torch venv so neither pins the other's packages;
+#   CLUSTER_PYTHON names its interpreter.
 # Nothing here installs Waymax: users who want the real simulator install `waymo-waymax`
 # from its own repository (see docs/waymax-backend.md).
 set -euo pipefail
@@ -31,3 +34,16 @@ if needs_torch; then
     TORCH_LIB="$("$VENV/bin/python" -c 'import torch, os; print(os.path.join(os.path.dirname(torch.__file__), "lib"))')"
     export LD_LIBRARY_PATH="$TORCH_LIB${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 fi
+
+CLUSTER_VENV="$ROOT/.venv-cluster"
+RAY_VERSION="2.60.0"
+PYTEST_VERSION="9.2.0"
+if [ ! -x "$CLUSTER_VENV/bin/python" ]; then
+    echo "setup: creating $CLUSTER_VENV"
+    python3 -m venv "$CLUSTER_VENV"
+fi
+if ! "$CLUSTER_VENV/bin/python" -c "import ray, pytest, sys; sys.exit(ray.__version__ != '$RAY_VERSION' or pytest.__version__ != '$PYTEST_VERSION')" 2>/dev/null; then
+    echo "setup: installing ray==$RAY_VERSION and pytest==$PYTEST_VERSION into $CLUSTER_VENV (once)"
+    "$CLUSTER_VENV/bin/pip" install --quiet --disable-pip-version-check "ray==$RAY_VERSION" "pytest==$PYTEST_VERSION"
+fi
+export CLUSTER_PYTHON="$CLUSTER_VENV/bin/python"

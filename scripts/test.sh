@@ -9,3 +9,11 @@ source scripts/setup.sh
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo test --workspace --no-fail-fast
+# The Ray launcher's tests (a local cluster on loopback) run the orchestrator that cargo test built.
+export ORCHESTRATOR_BIN="${CARGO_TARGET_DIR:-$ROOT/target}/debug/orchestrator"
+status=0
+"$CLUSTER_PYTHON" -m pytest -q cluster/tests || status=$?
+# pytest exits 5 when it collects no test; anything else non-zero is a failure.
+if [ "$status" -ne 0 ] && [ "$status" -ne 5 ]; then
+    exit "$status"
+fi

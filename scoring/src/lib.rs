@@ -37,7 +37,9 @@ pub use heuristic::{score_heuristic, HeuristicConfig};
 pub use hybrid::{score_hybrid, HybridConfig, HybridMethod};
 pub use io::{read_scenario_scores, read_score_set, read_timestep_scores, write_score_set};
 pub use keys::TransitionKeys;
-pub use rarity::{score_rarity, ActionHistogram, ActionRow, RarityConfig};
+pub use rarity::{
+    score_rarity, score_rarity_with, training_histogram, ActionHistogram, ActionRow, RarityConfig,
+};
 pub use report::{build_report, Report};
 pub use scoreset::{Level, ScoreKind, ScoreSet};
 

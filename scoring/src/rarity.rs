@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, ScoringError};
 use crate::keys::TransitionKeys;
 use crate::scoreset::{ScoreKind, ScoreSet, TimestepRow};
-use crate::stats::{clip01, quantile};
+use crate::stats::clip01;
 
 /// (start, end, step) runs in integer units; consecutive runs share their boundary edge.
 const ACCEL_RUNS: [(i32, i32, i32); 3] = [(-120, -40, 5), (-40, 40, 2), (40, 120, 5)];
@@ -196,14 +196,9 @@ pub fn actions_from_scenario(s: &womd::Scenario) -> Result<Vec<ActionRow>> {
         .collect())
 }
 
-/// CQL-AR and CQL-ARS for every key of `keys` from the expert actions (any order; exactly
-/// the keys' transitions, each once). Returns the scores and the training histogram.
-pub fn score_rarity(
-    actions: &[ActionRow],
-    keys: &TransitionKeys,
-    cfg: &RarityConfig,
-) -> Result<(ScoreSet, ActionHistogram)> {
-    cfg.validate()?;
+/// The histogram of the training transitions among `actions` (checked: finite, known keys).
+/// Histograms of disjoint parts of the actions [`ActionHistogram::merge`] into this one.
+pub fn training_histogram(actions: &[ActionRow], keys: &TransitionKeys) -> Result<ActionHistogram> {
     let ctx = "rarity actions";
     let mut hist = ActionHistogram::new();
     for r in actions {
@@ -230,16 +225,87 @@ pub fn score_rarity(
             hist.add(r.action);
         }
     }
+    Ok(hist)
+}
+
+impl ActionHistogram {
+    /// Adds the counts of another histogram with the same edges.
+    pub fn merge(&mut self, other: &ActionHistogram) -> Result<()> {
+        if other.accel_edges != self.accel_edges || other.curvature_edges != self.curvature_edges {
+            return Err(ScoringError::Incompatible {
+                context: "rarity histograms".into(),
+                reason: "different bin edges".into(),
+            });
+        }
+        for (a, b) in self.counts.iter_mut().zip(&other.counts) {
+            *a += b;
+        }
+        Ok(())
+    }
+
+    /// Actions counted.
+    pub fn total(&self) -> u64 {
+        self.counts.iter().sum()
+    }
+
+    /// Quantile `q` (numpy linear) of w = 1/(count + `smoothing`) over the counted actions,
+    /// from the counts alone: an action's w depends only on its bin's count, so the sorted
+    /// w values are each occupied bin's w repeated count times, largest counts first. The
+    /// result is bit-identical to [`crate::stats::quantile`] over the per-action values.
+    pub fn weight_quantile(&self, q: f64, smoothing: f64) -> Option<f64> {
+        let n = self.total();
+        if n == 0 {
+            return None;
+        }
+        let mut occupied: Vec<u64> = self.counts.iter().copied().filter(|&c| c > 0).collect();
+        occupied.sort_unstable_by(|a, b| b.cmp(a));
+        let h = (n - 1) as f64 * q.clamp(0.0, 1.0);
+        let (lo, hi) = (h.floor() as u64, h.ceil() as u64);
+        let value_at = |rank: u64| -> f64 {
+            let mut seen = 0u64;
+            for &c in &occupied {
+                seen += c;
+                if rank < seen {
+                    return 1.0 / (c as f64 + smoothing);
+                }
+            }
+            1.0 / (occupied[occupied.len() - 1] as f64 + smoothing)
+        };
+        let (vlo, vhi) = (value_at(lo), value_at(hi));
+        Some(vlo + (vhi - vlo) * (h - lo as f64))
+    }
+}
+
+/// CQL-AR and CQL-ARS for every key of `keys` from the expert actions (any order; exactly
+/// the keys' transitions, each once). Returns the scores and the training histogram.
+pub fn score_rarity(
+    actions: &[ActionRow],
+    keys: &TransitionKeys,
+    cfg: &RarityConfig,
+) -> Result<(ScoreSet, ActionHistogram)> {
+    cfg.validate()?;
+    let hist = training_histogram(actions, keys)?;
+    let set = score_rarity_with(actions, keys, cfg, &hist)?;
+    Ok((set, hist))
+}
+
+/// CQL-AR and CQL-ARS given the training histogram (e.g. merged from parts' histograms):
+/// the P99 normaliser comes from the histogram ([`ActionHistogram::weight_quantile`]).
+pub fn score_rarity_with(
+    actions: &[ActionRow],
+    keys: &TransitionKeys,
+    cfg: &RarityConfig,
+    hist: &ActionHistogram,
+) -> Result<ScoreSet> {
+    cfg.validate()?;
+    let ctx = "rarity actions";
     let w = |a: [f32; 2]| 1.0 / (hist.count(a) as f64 + cfg.smoothing);
-    let train_w: Vec<f64> = actions
-        .iter()
-        .filter(|r| keys.get(&r.scenario_id).is_some_and(|e| e.train))
-        .map(|r| w(r.action))
-        .collect();
-    let p = quantile(&train_w, cfg.normalise_quantile).ok_or_else(|| ScoringError::Empty {
-        context: ctx.into(),
-        what: "the P99 of w over training transitions".into(),
-    })?;
+    let p = hist
+        .weight_quantile(cfg.normalise_quantile, cfg.smoothing)
+        .ok_or_else(|| ScoringError::Empty {
+            context: ctx.into(),
+            what: "the P99 of w over training transitions".into(),
+        })?;
     let timestep = actions
         .iter()
         .map(|r| {
@@ -263,7 +329,7 @@ pub fn score_rarity(
         source_fingerprint: keys.fingerprint(),
         derived: serde_json::json!({
             "w_normaliser": p,
-            "train_transitions": train_w.len(),
+            "train_transitions": hist.total(),
             "occupied_bins": hist.counts.iter().filter(|c| **c > 0).count(),
         }),
         timestep_components: COMPONENTS.iter().map(|s| s.to_string()).collect(),
@@ -273,12 +339,13 @@ pub fn score_rarity(
     };
     let mut set = set.finish_timestep(keys)?;
     set.scenario = crate::ensemble::scenario_rows(&set, keys, cfg.scenario_quantile);
-    Ok((set.finish(Some(keys))?, hist))
+    set.finish(Some(keys))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stats::quantile;
 
     /// The largest f32 below `x`.
     fn next_down(x: f32) -> f32 {
@@ -336,6 +403,37 @@ mod tests {
         assert_eq!(h.counts.len(), 7200);
         assert_eq!(h.bin([6.0, 0.3]), 7199);
         assert_eq!(h.bin([-6.0, -0.3]), 0);
+    }
+
+    #[test]
+    fn weight_quantile_from_counts_equals_the_per_action_quantile() {
+        // Counts 0..=9 spread over bins, a few q levels: the histogram's quantile is the
+        // per-action one, bit for bit; merged halves give the whole.
+        let mut h = ActionHistogram::new();
+        let mut half = ActionHistogram::new();
+        let mut w = Vec::new();
+        for b in 0..300usize {
+            let c = ((b * 7919) % 10) as u64;
+            h.counts[b * 13] = c;
+            half.counts[b * 13] = c / 2;
+            for _ in 0..c {
+                w.push(1.0 / (c as f64 + 1.0));
+            }
+        }
+        for q in [0.0, 0.5, 0.95, 0.99, 0.999, 1.0] {
+            assert_eq!(h.weight_quantile(q, 1.0), quantile(&w, q), "q = {q}");
+        }
+        let mut other = ActionHistogram::new();
+        for (o, (a, b)) in other
+            .counts
+            .iter_mut()
+            .zip(h.counts.iter().zip(&half.counts))
+        {
+            *o = a - b;
+        }
+        other.merge(&half).unwrap();
+        assert_eq!(other, h);
+        assert_eq!(ActionHistogram::new().weight_quantile(0.99, 1.0), None);
     }
 
     #[test]

@@ -10,6 +10,7 @@
 
 mod featurize;
 mod index;
+mod score;
 mod synth;
 mod train;
 
@@ -28,6 +29,8 @@ pub enum ShardCommand {
     Synth(PartArgs),
     /// Featurize the training and validation scenarios of one part into a partial store.
     Featurize(PartArgs),
+    /// Heuristic scores and the rarity histogram of one part.
+    Score(PartArgs),
     /// Train one agent for one seed (the scores must be there).
     Train(TrainArgs),
     /// Print what the launcher needs to plan a run (JSON): stages, agents, seeds.
@@ -42,7 +45,7 @@ pub enum MergeCommand {
     Synth(MergeArgs),
     /// Merge the partial stores into the store folder.
     Featurize(MergeArgs),
-    /// Score the merged store (every family; the scouts train here).
+    /// Merge the score parts and score the rest (every family; the scouts train here).
     Score(MergeArgs),
 }
 
@@ -125,6 +128,7 @@ pub fn shard(cmd: &ShardCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         ShardCommand::Synth(a) => synth::part(&Context::new(&a.suite)?, a.shard),
         ShardCommand::Featurize(a) => featurize::part(&Context::new(&a.suite)?, a.shard),
+        ShardCommand::Score(a) => score::part(&Context::new(&a.suite)?, a.shard),
         ShardCommand::Train(a) => train::one(&Context::new(&a.suite)?, &a.agent, a.seed),
         ShardCommand::Plan(a) => train::plan(&Context::new(&a.suite)?, a.seeds),
         ShardCommand::Index(a) => index::load_index(&Context::new(&a.suite)?).map(|(i, _)| {
@@ -144,7 +148,7 @@ pub fn merge(cmd: &MergeCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         MergeCommand::Synth(a) => synth::merge(&Context::new(&a.suite)?, a.shards),
         MergeCommand::Featurize(a) => featurize::merge(&Context::new(&a.suite)?, a.shards),
-        MergeCommand::Score(a) => train::score(&Context::new(&a.suite)?),
+        MergeCommand::Score(a) => score::merge(&Context::new(&a.suite)?, a.shards),
     }?;
     Ok(ExitCode::SUCCESS)
 }

@@ -67,14 +67,6 @@ pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Scores the store in one process (the scouts are trained here, on a GPU when there is one).
-pub fn score(ctx: &Context) -> anyhow::Result<()> {
-    let device = learn::device::select(&ctx.cfg.train.device)?;
-    let (_, _, scores, _) = store_and_scores(ctx, device)?;
-    println!("scores in {}", scores.dir.display());
-    Ok(())
-}
-
 pub fn plan(ctx: &Context, seeds: Option<usize>) -> anyhow::Result<()> {
     let n = seeds.unwrap_or(ctx.cfg.seeds);
     let plan = serde_json::json!({

@@ -76,6 +76,21 @@ fn scout_predictions(
     ))
 }
 
+/// The heuristic scores of the scenarios `ids` (their keys in `keys`), read from the inputs.
+pub fn heuristic_of(
+    index: &Index,
+    ids: &std::collections::BTreeSet<String>,
+    keys: &TransitionKeys,
+    cfg: &ScoringConfig,
+) -> anyhow::Result<ScoreSet> {
+    let scenarios = load_scenarios(&index.files, ids)?;
+    Ok(scoring::score_heuristic(
+        scenarios.into_iter().map(Ok),
+        keys,
+        &cfg.heuristic,
+    )?)
+}
+
 /// The families to compute: the hybrid needs the other three.
 pub fn with_prerequisites(kinds: &[ScoreKind]) -> Vec<ScoreKind> {
     let all = [
@@ -88,6 +103,37 @@ pub fn with_prerequisites(kinds: &[ScoreKind]) -> Vec<ScoreKind> {
         return all.to_vec();
     }
     all.into_iter().filter(|k| kinds.contains(k)).collect()
+}
+
+/// Parts of the scores computed elsewhere (by the `shard score` parts, merged).
+#[derive(Default)]
+pub struct Precomputed {
+    /// The heuristic scores of every key.
+    pub heuristic: Option<ScoreSet>,
+    /// The rarity histogram of every training transition.
+    pub histogram: Option<scoring::ActionHistogram>,
+}
+
+/// The folder and key of the scores of `kinds` (with their prerequisites).
+pub fn scores_dir(
+    root: &Path,
+    store_key: &str,
+    cfg: &ScoringConfig,
+    scouts: &learn::ScoutConfig,
+    seed: u64,
+    kinds: &[ScoreKind],
+) -> anyhow::Result<(String, PathBuf)> {
+    let kinds = with_prerequisites(kinds);
+    let names: Vec<&str> = kinds.iter().map(|k| k.name()).collect();
+    let names = names.join("+");
+    let (cfg_json, scouts_json, seed_s) = (json(cfg)?, json(scouts)?, seed.to_string());
+    let mut key_parts = vec!["score", store_key, &cfg_json, &scouts_json, &seed_s];
+    // All four families keep the key they had before families could be chosen.
+    if kinds.len() < 4 {
+        key_parts.push(&names);
+    }
+    let key = stable_hash(&key_parts);
+    Ok((key.clone(), stage_dir(root, "scores", &key)))
 }
 
 /// Computes the asked score families (skipped when already there) and writes the score report.
@@ -104,31 +150,68 @@ pub fn score_stage(
     device: tch::Device,
     kinds: &[ScoreKind],
 ) -> anyhow::Result<Scores> {
+    let inputs = ScoreInputs {
+        root,
+        store_key,
+        ds,
+        index,
+        cfg,
+        scouts,
+        seed,
+        events_csv,
+        device,
+    };
+    score_stage_with(&inputs, kinds, Precomputed::default())
+}
+
+/// What scoring reads.
+pub struct ScoreInputs<'a> {
+    pub root: &'a Path,
+    pub store_key: &'a str,
+    pub ds: &'a Dataset,
+    pub index: &'a Index,
+    pub cfg: &'a ScoringConfig,
+    pub scouts: &'a learn::ScoutConfig,
+    pub seed: u64,
+    pub events_csv: Option<&'a Path>,
+    pub device: tch::Device,
+}
+
+/// [`score_stage`] with some families' inputs already computed.
+pub fn score_stage_with(
+    inputs: &ScoreInputs,
+    kinds: &[ScoreKind],
+    pre: Precomputed,
+) -> anyhow::Result<Scores> {
+    let ScoreInputs {
+        root,
+        store_key,
+        ds,
+        index,
+        cfg,
+        scouts,
+        seed,
+        events_csv,
+        device,
+    } = *inputs;
     let kinds = with_prerequisites(kinds);
     let names: Vec<&str> = kinds.iter().map(|k| k.name()).collect();
     let names = names.join("+");
-    let (cfg_json, scouts_json, seed_s) = (json(cfg)?, json(scouts)?, seed.to_string());
-    let mut key_parts = vec!["score", store_key, &cfg_json, &scouts_json, &seed_s];
-    // All four families keep the key they had before families could be chosen.
-    if kinds.len() < 4 {
-        key_parts.push(&names);
-    }
-    let key = stable_hash(&key_parts);
-    let dir = stage_dir(root, "scores", &key);
+    let (key, dir) = scores_dir(root, store_key, cfg, scouts, seed, &kinds)?;
     if is_done(&dir, &key) {
         return Ok(Scores { dir });
     }
     let keys = TransitionKeys::from_dataset(ds)?;
     let mut sets: Vec<ScoreSet> = Vec::new();
     if kinds.contains(&ScoreKind::Heuristic) {
-        let scored_ids: std::collections::BTreeSet<String> =
-            ds.scenarios().iter().map(|e| e.id.clone()).collect();
-        let scenarios = load_scenarios(&index.files, &scored_ids)?;
-        sets.push(scoring::score_heuristic(
-            scenarios.into_iter().map(Ok),
-            &keys,
-            &cfg.heuristic,
-        )?);
+        match pre.heuristic {
+            Some(set) => sets.push(set),
+            None => {
+                let scored_ids: std::collections::BTreeSet<String> =
+                    ds.scenarios().iter().map(|e| e.id.clone()).collect();
+                sets.push(heuristic_of(index, &scored_ids, &keys, cfg)?);
+            }
+        }
     }
     if kinds.contains(&ScoreKind::Ensemble) {
         let (preds, membership) = scout_predictions(ds, &keys, cfg, scouts, seed, device)?;
@@ -140,7 +223,17 @@ pub fn score_stage(
         )?);
     }
     if kinds.contains(&ScoreKind::Rarity) {
-        sets.push(scoring::score_rarity(&actions_from_dataset(ds)?, &keys, &cfg.rarity)?.0);
+        let actions = actions_from_dataset(ds)?;
+        let hist = match pre.histogram {
+            Some(h) => h,
+            None => scoring::training_histogram(&actions, &keys)?,
+        };
+        sets.push(scoring::score_rarity_with(
+            &actions,
+            &keys,
+            &cfg.rarity,
+            &hist,
+        )?);
     }
     if kinds.contains(&ScoreKind::Hybrid) {
         let parts: Vec<&ScoreSet> = sets.iter().collect();
