@@ -6,9 +6,9 @@ Builds the preset's synthetic corpus once, then featurizes its training and vali
 scenarios (a) in one process (`orchestrator shard featurize --shard 0/1`: the whole store,
 the work of run-suite's featurize stage) and (b) as N part tasks on a local cluster (a head
 with no CPUs and W one-CPU worker nodes, one featurizer thread per task) followed by the
-merge, and prints the speed-up, the merge time, and the cost per task: Ray's round trip
-(an `orchestrator --version` task against the same command run locally) and the work a part
-repeats (each part reads and decodes every input file to find its scenarios).
+merge, and prints the speed-up, the merge time, and the cost per task: Ray's share of a
+round trip, the orchestrator's start, and the work a part repeats (each part reads and
+decodes every input file to find its scenarios).
 """
 
 from __future__ import annotations
@@ -20,10 +20,9 @@ import tempfile
 import time
 from pathlib import Path
 
-import ray
-from ray.cluster_utils import Cluster
-
+from cluster import loopback  # first: keeps Ray on 127.0.0.1
 from cluster import run_suite, tasks
+import ray
 from cluster.tasks import Step, launcher_env, run_step
 
 
@@ -50,12 +49,8 @@ def main() -> None:
             subprocess.run([bin_, "merge", "synth", "--shards", "1", *suite(w)], cwd=repo, check=True, stdout=subprocess.DEVNULL)
             subprocess.run([bin_, "shard", "index", *suite(w)], cwd=repo, check=True, stdout=subprocess.DEVNULL)
         single = timed([bin_, "shard", "featurize", "--shard", "0/1", *suite(one)], repo)
-        version_local = statistics.median(timed([bin_, "--version"], repo) for _ in range(5))
 
-        c = Cluster(initialize_head=True, head_node_args={"num_cpus": 0, "include_dashboard": False})
-        for _ in range(a.workers):
-            c.add_node(num_cpus=1, object_store_memory=80 * 1024 * 1024)
-        c.wait_for_nodes()
+        c = loopback.start(workers=a.workers)
         ray.cloudpickle.register_pickle_by_value(tasks)
         ray.init(address=c.address, log_to_driver=False)
         try:
@@ -64,11 +59,14 @@ def main() -> None:
             step = lambda label, *argv, threads=None: Step(label, [bin_, *argv], repo, markers, env, threads)
             # Warm the workers, then time bare round trips.
             ray.get([run_step.remote(step(f"warm-{k}", "--version")) for k in range(a.workers)])
-            trips = []
-            for k in range(5):
+            # Per task: Ray's share (round trip minus the command's own wall time, which the
+            # task measures) and the command's start (an orchestrator process that exits at once).
+            trips, starts = [], []
+            for k in range(7):
                 t0 = time.perf_counter()
-                ray.get(run_step.remote(step(f"version-{k}", "--version")))
-                trips.append(time.perf_counter() - t0)
+                r = ray.get(run_step.remote(step(f"version-{k}", "--version")))
+                trips.append(time.perf_counter() - t0 - r["seconds"])
+                starts.append(r["seconds"])
             n = a.shards
             parts = [step(f"featurize-{i}", "shard", "featurize", "--shard", f"{i}/{n}", *suite(many), threads=1) for i in range(n)]
             t0 = time.perf_counter()
@@ -82,13 +80,13 @@ def main() -> None:
             c.shutdown()
         part_seconds = [r["seconds"] for r in results]
         total = parts_wall + merge_wall
-        overhead = statistics.median(trips) - version_local
         print(f"preset {a.preset}: {a.workers} one-CPU workers, {n} parts, one featurizer thread per part")
         print(f"one process (all cores):        {single:8.2f} s")
         print(f"cluster parts (wall):           {parts_wall:8.2f} s   (parts {min(part_seconds):.2f}-{max(part_seconds):.2f} s, sum {sum(part_seconds):.2f} s)")
         print(f"cluster merge:                  {merge_wall:8.2f} s")
         print(f"cluster total:                  {total:8.2f} s   speed-up {single / total:.2f}x")
-        print(f"Ray round trip per task:        {overhead * 1000:8.1f} ms  (task {statistics.median(trips) * 1000:.1f} ms, local {version_local * 1000:.1f} ms)")
+        print(f"Ray's share of a task:          {statistics.median(trips) * 1000:8.1f} ms  (median of 7 round trips, less the command)")
+        print(f"orchestrator start per task:    {statistics.median(starts) * 1000:8.1f} ms  (`orchestrator --version` in a task)")
         print(f"part work / one-process work:   {sum(part_seconds) / single:8.2f}x")
 
 

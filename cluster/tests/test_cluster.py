@@ -16,19 +16,20 @@ import time
 from pathlib import Path
 
 import pytest
-import ray
-from ray.cluster_utils import Cluster
 
+from cluster import loopback  # first: keeps Ray on 127.0.0.1
 from cluster import run_suite
+import ray
 
 REPO = Path(__file__).resolve().parents[2]
 TINY = Path(__file__).resolve().parent / "suite-micro.yaml"
 SHARDS = 3
-NODE = {"num_cpus": 1, "object_store_memory": 80 * 1024 * 1024}
 
 
 def orchestrator() -> str:
-    path = run_suite.default_orchestrator()
+    """$ORCHESTRATOR_BIN (scripts/test.sh sets it), else the build cargo test makes."""
+    target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
+    path = os.environ.get("ORCHESTRATOR_BIN") or str(target / "debug" / "orchestrator")
     assert Path(path).exists(), f"build the orchestrator first (cargo build -p orchestrator): {path}"
     return path
 
@@ -52,13 +53,7 @@ def assert_same(a: dict[str, bytes], b: dict[str, bytes]) -> None:
 
 @pytest.fixture(scope="module")
 def cluster():
-    c = Cluster(
-        initialize_head=True,
-        head_node_args={"num_cpus": 0, "include_dashboard": False, "object_store_memory": NODE["object_store_memory"]},
-    )
-    c.add_node(**NODE)
-    c.add_node(**NODE)
-    c.wait_for_nodes()
+    c = loopback.start(workers=2)
     yield c
     ray.shutdown()
     c.shutdown()

@@ -101,6 +101,29 @@ fn looks_like_features(b: &[u8]) -> bool {
     })
 }
 
+/// The id of a Scenario payload, read from its top-level field 5 without decoding the rest
+/// (the last occurrence wins, as in a full decode). `None` for a tf.Example, a malformed
+/// message or an id that is not UTF-8: decode the record to learn more.
+pub fn peek_scenario_id(bytes: &[u8], choice: PayloadChoice) -> Option<String> {
+    let is_scenario = match choice {
+        PayloadChoice::Scenario => true,
+        PayloadChoice::TfExample => false,
+        PayloadChoice::Auto => matches!(detect_payload(bytes), Ok(Payload::Scenario)),
+    };
+    if !is_scenario {
+        return None;
+    }
+    let mut id = None;
+    for f in Fields::new(bytes) {
+        match f {
+            Ok((5, WireValue::Bytes(b))) => id = Some(b),
+            Ok(_) => {}
+            Err(_) => return None,
+        }
+    }
+    std::str::from_utf8(id?).ok().map(str::to_string)
+}
+
 /// Decodes one record's payload, detecting its kind when `choice` is `Auto`.
 pub fn decode_record(
     bytes: &[u8],

@@ -11,7 +11,7 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::PathBuf;
 
-use crate::decode::{decode_record, PayloadChoice};
+use crate::decode::{decode_record, peek_scenario_id, PayloadChoice};
 use crate::error::{Result, WomdError};
 use crate::scenario::Scenario;
 use crate::tfrecord::{ReadMode, RecordLocation, TfRecordReader};
@@ -50,7 +50,12 @@ pub struct FileReport {
     pub errors: Vec<WomdError>,
     /// Reading of this file stopped before its end (framing lost, I/O error, strict mode).
     pub stopped_early: bool,
+    /// Good records passed over because the id filter rejected their scenario.
+    pub records_filtered: u64,
 }
+
+/// Which scenario ids a reader yields ([`ScenarioReader::with_id_filter`]).
+pub type IdFilter = std::sync::Arc<dyn Fn(&str) -> bool + Send + Sync>;
 
 /// Iterator over the scenarios of several files; see the module docs.
 pub struct ScenarioReader {
@@ -61,6 +66,7 @@ pub struct ScenarioReader {
     buf: Vec<u8>,
     reports: Vec<FileReport>,
     done: bool,
+    keep: Option<IdFilter>,
 }
 
 /// Reads the scenarios of `paths` in order (expand user specs first with
@@ -74,10 +80,19 @@ pub fn read_scenarios(paths: &[PathBuf], opts: ReadOptions) -> ScenarioReader {
         buf: Vec::new(),
         reports: Vec::new(),
         done: false,
+        keep: None,
     }
 }
 
 impl ScenarioReader {
+    /// Yields only the scenarios whose id `keep` accepts. A Scenario record's id is read
+    /// from the framed bytes before decoding ([`crate::decode::peek_scenario_id`]), so
+    /// rejected records cost framing and CRC only; other payloads are decoded, then filtered.
+    pub fn with_id_filter(mut self, keep: IdFilter) -> Self {
+        self.keep = Some(keep);
+        self
+    }
+
     /// Reports of the files opened so far (the last may still be in progress).
     pub fn reports(&self) -> &[FileReport] {
         &self.reports
@@ -157,7 +172,17 @@ impl Iterator for ScenarioReader {
             let finished = reader.is_finished();
             let report = self.reports.last_mut()?;
             match framed {
+                Ok(Some(_))
+                    if self.keep.as_ref().is_some_and(|keep| {
+                        peek_scenario_id(&self.buf, self.opts.payload).is_some_and(|id| !keep(&id))
+                    }) =>
+                {
+                    report.records_filtered += 1;
+                }
                 Ok(Some(loc)) => match decode_record(&self.buf, &loc, self.opts.payload) {
+                    Ok(s) if self.keep.as_ref().is_some_and(|keep| !keep(&s.id)) => {
+                        report.records_filtered += 1;
+                    }
                     Ok(s) => {
                         report.records_ok += 1;
                         return Some(Ok((loc, s)));

@@ -213,3 +213,43 @@ fn unopenable_file_is_reported_in_skip_mode() {
     assert!(matches!(strict.next(), Some(Err(WomdError::Io { .. }))));
     assert!(strict.next().is_none());
 }
+
+#[test]
+fn id_filter_passes_over_unwanted_records_without_decoding() {
+    // Five scenarios a..e; keep b and d. One tf.Example record (id "ex") is decoded, then filtered.
+    let mut bytes = Vec::new();
+    for id in ["a", "b", "c", "d", "e"] {
+        let mut s = small_scenario();
+        s.id = id.into();
+        let payload = encode_scenario(&s).unwrap();
+        assert_eq!(
+            peek_scenario_id(&payload, PayloadChoice::Auto).as_deref(),
+            Some(id)
+        );
+        bytes.extend(frame_record(&payload));
+    }
+    let example = prost::Message::encode_to_vec(&small_example());
+    assert_eq!(peek_scenario_id(&example, PayloadChoice::Auto), None);
+    bytes.extend(frame_record(&example));
+    let path = temp_path("id-filter");
+    std::fs::write(&path, &bytes).unwrap();
+    let keep: IdFilter = std::sync::Arc::new(|id: &str| id == "b" || id == "d");
+    let mut r =
+        read_scenarios(std::slice::from_ref(&path), ReadOptions::default()).with_id_filter(keep);
+    let got: Vec<(u64, String)> = r
+        .by_ref()
+        .map(|i| i.map(|(loc, s)| (loc.index, s.id)).unwrap())
+        .collect();
+    std::fs::remove_file(&path).unwrap();
+    // Record indices are the positions in the file, as without a filter.
+    assert_eq!(got, vec![(1, "b".to_string()), (3, "d".to_string())]);
+    let report = &r.reports()[0];
+    assert_eq!(
+        (
+            report.records_ok,
+            report.records_filtered,
+            report.records_bad
+        ),
+        (2, 4, 0)
+    );
+}

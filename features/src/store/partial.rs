@@ -53,19 +53,17 @@ impl ScenarioSource for Kept<'_> {
         &self,
         unit: usize,
     ) -> Result<Box<dyn Iterator<Item = Result<Scenario>> + Send + '_>> {
-        let it = self.inner.open_unit(unit)?;
-        Ok(Box::new(it.enumerate().filter_map(
-            move |(pos, s)| match s {
-                Ok(s) if (self.keep)(&s.id) => {
-                    if let Ok(mut p) = self.positions.lock() {
-                        p[unit].push((pos as u64, s.id.clone()));
-                    }
-                    Some(Ok(s))
+        let it = self.inner.open_unit_positioned(unit)?;
+        Ok(Box::new(it.filter_map(move |s| match s {
+            Ok((pos, s)) if (self.keep)(&s.id) => {
+                if let Ok(mut p) = self.positions.lock() {
+                    p[unit].push((pos, s.id.clone()));
                 }
-                Ok(_) => None,
-                Err(e) => Some(Err(e)),
-            },
-        )))
+                Some(Ok(s))
+            }
+            Ok(_) => None,
+            Err(e) => Some(Err(e)),
+        })))
     }
 }
 

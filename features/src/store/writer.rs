@@ -35,6 +35,17 @@ pub trait ScenarioSource: Sync {
         &self,
         unit: usize,
     ) -> Result<Box<dyn Iterator<Item = Result<Scenario>> + Send + '_>>;
+    /// The scenarios of unit `unit` with their ascending positions in it (by default their
+    /// order; a file source gives record indices, which stay the same when it skips records).
+    fn open_unit_positioned(
+        &self,
+        unit: usize,
+    ) -> Result<Box<dyn Iterator<Item = Result<(u64, Scenario)>> + Send + '_>> {
+        let it = self.open_unit(unit)?;
+        Ok(Box::new(
+            it.enumerate().map(|(i, s)| s.map(|s| (i as u64, s))),
+        ))
+    }
 }
 
 /// In-memory units, for tests and small runs.

@@ -16,13 +16,18 @@ pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
     let (index, _) = load_index(ctx)?;
     let (_, dir, cfg) = store_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
     let part_dir = ctx.parts_dir(&dir).join(part.stem());
-    let keep: BTreeSet<String> = index
-        .train
-        .union(&index.validation)
-        .filter(|id| part.contains(id))
-        .cloned()
-        .collect();
-    let source = FileSource::new(index.files.clone(), ReadOptions::default());
+    let keep: std::sync::Arc<BTreeSet<String>> = std::sync::Arc::new(
+        index
+            .train
+            .union(&index.validation)
+            .filter(|id| part.contains(id))
+            .cloned()
+            .collect(),
+    );
+    // Other parts' scenarios are passed over by id before they are decoded.
+    let wanted = keep.clone();
+    let source = FileSource::new(index.files.clone(), ReadOptions::default())
+        .with_id_filter(std::sync::Arc::new(move |id: &str| wanted.contains(id)));
     let pb = progress::bar("featurize", index.files.len() as u64);
     let done = build_part(
         &part_dir,

@@ -145,7 +145,12 @@ impl Index {
 /// The scenarios of `ids`, read from `files`, in sorted id order.
 pub fn load_scenarios(files: &[PathBuf], ids: &BTreeSet<String>) -> anyhow::Result<Vec<Scenario>> {
     let mut out = Vec::with_capacity(ids.len());
-    for item in read_scenarios(files, ReadOptions::default()) {
+    // Records of other scenarios are passed over by id, before they are decoded.
+    let wanted = std::sync::Arc::new(ids.clone());
+    let keep = move |id: &str| wanted.contains(id);
+    let reader =
+        read_scenarios(files, ReadOptions::default()).with_id_filter(std::sync::Arc::new(keep));
+    for item in reader {
         let (_, s) = item.context("reading scenarios")?;
         if ids.contains(&s.id) {
             out.push(s);
