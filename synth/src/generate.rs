@@ -299,7 +299,7 @@ impl<'a> CorpusWriter<'a> {
                 ),
             });
         }
-        if e.index % self.cfg.shard_size == 0 {
+        if e.index.is_multiple_of(self.cfg.shard_size) {
             self.close_shard()?;
             let k = e.index / self.cfg.shard_size;
             let path = self.out_dir.join(shard_name(k, self.cfg.num_shards()));

@@ -5,7 +5,7 @@ use std::sync::Mutex;
 
 use womd::{read_scenarios, FileReport, IdFilter, ReadOptions, Scenario, ScenarioReader};
 
-use super::writer::ScenarioSource;
+use super::writer::{PositionedScenarios, ScenarioSource};
 use crate::error::{FeaturesError, Result};
 
 /// TFRecord files read with `womd`'s reader (strict or skip-corrupt); the per-file reports
@@ -89,10 +89,7 @@ impl ScenarioSource for FileSource {
         let it = self.open_unit_positioned(unit)?;
         Ok(Box::new(it.map(|r| r.map(|(_, s)| s))))
     }
-    fn open_unit_positioned(
-        &self,
-        unit: usize,
-    ) -> Result<Box<dyn Iterator<Item = Result<(u64, Scenario)>> + Send + '_>> {
+    fn open_unit_positioned(&self, unit: usize) -> Result<PositionedScenarios<'_>> {
         let path = self.paths.get(unit).ok_or(FeaturesError::IndexOutOfRange {
             what: "unit",
             index: unit,

@@ -26,6 +26,9 @@ use crate::layout::Observation;
 use crate::reward::RewardConfig;
 use crate::transitions::{featurize_scenario, ScenarioSteps};
 
+/// A unit's scenarios with their positions in it.
+pub type PositionedScenarios<'a> = Box<dyn Iterator<Item = Result<(u64, Scenario)>> + Send + 'a>;
+
 /// Where scenarios come from: named units (e.g. TFRecord files), each yielding scenarios in order.
 pub trait ScenarioSource: Sync {
     /// Names of the units, in shard order; a unit's name identifies it across resumed runs.
@@ -37,10 +40,7 @@ pub trait ScenarioSource: Sync {
     ) -> Result<Box<dyn Iterator<Item = Result<Scenario>> + Send + '_>>;
     /// The scenarios of unit `unit` with their ascending positions in it (by default their
     /// order; a file source gives record indices, which stay the same when it skips records).
-    fn open_unit_positioned(
-        &self,
-        unit: usize,
-    ) -> Result<Box<dyn Iterator<Item = Result<(u64, Scenario)>> + Send + '_>> {
+    fn open_unit_positioned(&self, unit: usize) -> Result<PositionedScenarios<'_>> {
         let it = self.open_unit(unit)?;
         Ok(Box::new(
             it.enumerate().map(|(i, s)| s.map(|s| (i as u64, s))),
