@@ -42,7 +42,10 @@ pub fn store_stage(
 ) -> anyhow::Result<(String, PathBuf, StoreConfig)> {
     let mut cfg = cfg.clone();
     cfg.train_scenarios = Some(index.train.clone());
-    let key = stable_hash(&["featurize", &index.key()?, &json(&cfg)?]);
+    // The store's format version is part of the key: a cache in an older format is rebuilt
+    // in a new folder rather than refused when opened.
+    let format = features::store::manifest::FORMAT_VERSION.to_string();
+    let key = stable_hash(&["featurize", &index.key()?, &json(&cfg)?, &format]);
     let dir = stage_dir(root, "store", &key);
     Ok((key, dir, cfg))
 }
