@@ -1,7 +1,7 @@
 //! The deterministic tanh actor and the double critic on one shared encoder (method.md §8).
 
 use tch::nn::Path;
-use tch::{Device, Tensor};
+use tch::{Device, Kind, Tensor};
 
 use crate::batch::Obs;
 use crate::config::{NetConfig, ObsShape, ACTION_HALF_WIDTH};
@@ -35,7 +35,8 @@ impl Actor {
     }
     /// Action from an encoding [B, 4D] → [B, 2] in physical units.
     pub fn act_encoded(&self, encoding: &Tensor) -> Tensor {
-        self.head.forward(encoding).tanh() * &self.half
+        // Float32 out of the head whatever autocast computed it in.
+        self.head.forward(encoding).to_kind(Kind::Float).tanh() * &self.half
     }
     /// Action from an observation; a shared-encoder actor uses the critic's encoder, detached.
     pub fn act(&self, obs: &Obs, critic_encoder: &StateEncoder) -> Tensor {
@@ -66,12 +67,25 @@ impl Critic {
             half: half_width(p.device()),
         }
     }
-    /// Both Q values for encodings [..., 4D] and actions [..., 2] → ([...], [...]).
+    /// Both Q values for encodings [B, 4D] and one action each [B, 2] → ([B], [B]).
     pub fn q(&self, encoding: &Tensor, action: &Tensor) -> (Tensor, Tensor) {
-        let x = Tensor::cat(&[encoding, &(action / &self.half)], -1);
+        let (q1, q2) = self.q_many(encoding, &action.unsqueeze(1));
+        (q1.squeeze_dim(1), q2.squeeze_dim(1))
+    }
+
+    /// Both Q values of K actions per state, encodings [B, 4D] and actions [B, K, 2] →
+    /// ([B, K], [B, K]); each encoding enters the first layer once, not K times.
+    pub fn q_many(&self, encoding: &Tensor, actions: &Tensor) -> (Tensor, Tensor) {
+        let scaled = actions / &self.half;
         (
-            self.q1.forward(&x).squeeze_dim(-1),
-            self.q2.forward(&x).squeeze_dim(-1),
+            self.q1
+                .forward_shared_first(encoding, &scaled)
+                .squeeze_dim(-1)
+                .to_kind(Kind::Float),
+            self.q2
+                .forward_shared_first(encoding, &scaled)
+                .squeeze_dim(-1)
+                .to_kind(Kind::Float),
         )
     }
 }

@@ -37,7 +37,7 @@ pub const EXAMPLE_FUTURE_STEPS: usize = 80;
 /// Traffic-light slots per step in a tf.Example.
 pub const EXAMPLE_SIGNAL_SLOTS: usize = 16;
 /// WOMD's step length, used only to fill timestamps of steps no object is valid at.
-const STEP_SECONDS: f64 = 0.1;
+pub(crate) const STEP_SECONDS: f64 = 0.1;
 
 const TIME_GROUPS: [(&str, usize); 3] = [
     ("past", EXAMPLE_PAST_STEPS),
@@ -148,8 +148,16 @@ pub fn decode_record(
     }
 }
 
-/// Decodes a `Scenario` proto payload.
+/// Decodes a `Scenario` proto payload with the schema-specific wire decoder
+/// ([`crate::scenario_wire`]), the default.
 pub fn decode_scenario_proto(bytes: &[u8], loc: &RecordLocation) -> Result<Scenario> {
+    crate::scenario_wire::decode_scenario_wire(bytes, loc)
+}
+
+/// Decodes a `Scenario` proto payload through prost's message tree and
+/// [`scenario_from_proto`]: the reference the wire decoder is tested against, and the
+/// baseline of the decode benchmark. Same result, same error kinds.
+pub fn decode_scenario_prost(bytes: &[u8], loc: &RecordLocation) -> Result<Scenario> {
     let p =
         proto::Scenario::decode(bytes).map_err(|source| protobuf_error(loc, "Scenario", source))?;
     scenario_from_proto(p, loc)
@@ -172,11 +180,15 @@ fn protobuf_error(
         record: loc.index,
         offset: loc.offset,
         kind,
-        source,
+        source: source.into(),
     }
 }
 
-fn invalid(loc: &RecordLocation, field: impl Into<String>, detail: impl Into<String>) -> WomdError {
+pub(crate) fn invalid(
+    loc: &RecordLocation,
+    field: impl Into<String>,
+    detail: impl Into<String>,
+) -> WomdError {
     WomdError::InvalidField {
         path: loc.path.clone(),
         record: loc.index,
@@ -186,7 +198,12 @@ fn invalid(loc: &RecordLocation, field: impl Into<String>, detail: impl Into<Str
     }
 }
 
-fn index_in(loc: &RecordLocation, field: &str, v: Option<i32>, len: usize) -> Result<usize> {
+pub(crate) fn index_in(
+    loc: &RecordLocation,
+    field: &str,
+    v: Option<i32>,
+    len: usize,
+) -> Result<usize> {
     let v = v.ok_or_else(|| invalid(loc, field, "missing"))?;
     usize::try_from(v)
         .ok()
@@ -316,17 +333,21 @@ fn objects_from_tracks(tracks: &[proto::Track], t: usize, loc: &RecordLocation) 
 }
 
 /// Collects signal observations `(step, lane, state, stop point)` into `[L, T]` arrays.
-struct SignalBuilder {
-    num_steps: usize,
+pub(crate) struct SignalBuilder {
+    pub(crate) num_steps: usize,
     slot: HashMap<i64, usize>,
-    signals: Signals,
+    /// Slot of the previous observation: lanes tend to come in the same order every
+    /// step, so the next one is usually the slot after it (checked before hashing).
+    last: usize,
+    pub(crate) signals: Signals,
 }
 
 impl SignalBuilder {
-    fn new(num_steps: usize) -> Self {
+    pub(crate) fn new(num_steps: usize) -> Self {
         Self {
             num_steps,
             slot: HashMap::new(),
+            last: usize::MAX,
             signals: Signals {
                 num_steps,
                 ..Signals::default()
@@ -334,16 +355,22 @@ impl SignalBuilder {
         }
     }
 
-    fn observe(&mut self, step: usize, lane: i64, state: SignalState, stop: [f64; 3]) {
+    pub(crate) fn observe(&mut self, step: usize, lane: i64, state: SignalState, stop: [f64; 3]) {
         let t = self.num_steps;
         let s = &mut self.signals;
-        let k = *self.slot.entry(lane).or_insert_with(|| {
-            s.lane_ids.push(lane);
-            s.state.extend(std::iter::repeat_n(SignalState::Unknown, t));
-            s.stop_point.extend(std::iter::repeat_n([0.0; 3], t));
-            s.valid.extend(std::iter::repeat_n(false, t));
-            s.lane_ids.len() - 1
-        });
+        let next = self.last.wrapping_add(1);
+        let guess = if next < s.lane_ids.len() { next } else { 0 };
+        let k = match s.lane_ids.get(guess) {
+            Some(&l) if l == lane => guess,
+            _ => *self.slot.entry(lane).or_insert_with(|| {
+                s.lane_ids.push(lane);
+                s.state.extend(std::iter::repeat_n(SignalState::Unknown, t));
+                s.stop_point.extend(std::iter::repeat_n([0.0; 3], t));
+                s.valid.extend(std::iter::repeat_n(false, t));
+                s.lane_ids.len() - 1
+            }),
+        };
+        self.last = k;
         let i = k * t + step;
         s.state[i] = state;
         s.stop_point[i] = stop;
