@@ -9,3 +9,7 @@ source scripts/setup.sh
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo test --workspace --no-fail-fast
+# The Ray launcher's tests (a local cluster on loopback) run the orchestrator that cargo test built.
+export ORCHESTRATOR_BIN="${CARGO_TARGET_DIR:-$ROOT/target}/debug/orchestrator"
+# Any non-zero exit fails, 5 (no test collected) included: these tests must always run.
+"$CLUSTER_PYTHON" -m pytest -q cluster/tests

@@ -32,6 +32,12 @@ pub enum Command {
     Eval(EvalArgs),
     /// The same episodes on the native simulator and the real Waymax: per-step pose and metric differences, and each backend's speed.
     Parity(ParityArgs),
+    /// One part of a stage, `--shard I/N` (what a cluster task runs; see docs/cluster.md).
+    #[command(subcommand)]
+    Shard(crate::cluster::ShardCommand),
+    /// Merge a stage's parts into the folder a one-machine run writes.
+    #[command(subcommand)]
+    Merge(crate::cluster::MergeCommand),
 }
 
 /// Which simulator steps the episodes, and which Python the Waymax backend embeds.

@@ -3,6 +3,7 @@
 
 mod backend;
 mod cli;
+mod cluster;
 mod config;
 mod inspect;
 mod parity;
@@ -41,6 +42,8 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Eval(args) => eval_cmd(&args),
         cli::Command::Score(args) => score_cmd(&args),
         cli::Command::Parity(args) => parity::run(&args),
+        cli::Command::Shard(cmd) => cluster::shard(&cmd),
+        cli::Command::Merge(cmd) => cluster::merge(&cmd),
     }
 }
 

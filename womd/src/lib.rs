@@ -10,9 +10,11 @@
 //! - [`write`](mod@write): [`Scenario`] → proto bytes → TFRecord.
 //! - [`reader`]: [`read_scenarios`] over many files, with skip-corrupt reports.
 //! - [`summary`]: what `inspect` prints.
+//! - [`partition`]: which scenarios a `--shard i/N` run takes (by id).
 
 pub mod decode;
 pub mod error;
+pub mod partition;
 pub mod proto;
 pub mod reader;
 pub mod scenario;
@@ -23,9 +25,10 @@ pub mod tfrecord;
 pub mod wire;
 pub mod write;
 
-pub use decode::{decode_record, PayloadChoice};
+pub use decode::{decode_record, peek_scenario_id, PayloadChoice};
 pub use error::{ProtobufError, Result, WomdError};
-pub use reader::{read_scenarios, FileReport, ReadOptions, ScenarioReader};
+pub use partition::Partition;
+pub use reader::{read_scenarios, FileReport, IdFilter, ReadOptions, ScenarioReader};
 pub use scenario::*;
 pub use shards::expand_paths;
 pub use summary::{summarize_file, summarize_files, FileSummary, ScenarioSummary};
