@@ -102,14 +102,17 @@ impl Cql {
     /// Builds freshly initialised networks; `seed` fixes the initial weights and every update's noise.
     pub fn new(config: CqlConfig, shape: ObsShape, seed: u64, device: Device) -> Result<Self> {
         config.validate()?;
-        tch::manual_seed(seed as i64);
         let actor_vs = VarStore::new(device);
         let critic_vs = VarStore::new(device);
         let mut target_vs = VarStore::new(device);
         let share = config.net.share_encoder;
-        let actor = Actor::new(actor_vs.root(), &shape, &config.net, !share);
-        let critic = Critic::new(critic_vs.root(), &shape, &config.net);
-        let target = Critic::new(target_vs.root(), &shape, &config.net);
+        let (actor, critic, target) = crate::seeding::with_seed(seed, || {
+            (
+                Actor::new(actor_vs.root(), &shape, &config.net, !share),
+                Critic::new(critic_vs.root(), &shape, &config.net),
+                Critic::new(target_vs.root(), &shape, &config.net),
+            )
+        });
         target_vs.copy(&critic_vs)?;
         let actor_opt = AdamW::new(
             named_trainables(&actor_vs),

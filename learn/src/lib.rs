@@ -15,6 +15,7 @@ pub mod nets;
 pub mod normalize;
 pub mod optim;
 pub mod scout;
+pub mod seeding;
 pub mod train;
 
 pub use batch::{Batch, Obs, ObsSlices};

@@ -42,17 +42,19 @@ pub struct ScoutEpoch {
 
 impl Scout {
     pub fn new(cfg: &ScoutConfig, seed: u64, normalizer: ObsNormalizer, device: Device) -> Self {
-        tch::manual_seed(seed as i64);
         let vs = VarStore::new(device);
         let shape = ObsShape::default();
-        let encoder = StateEncoder::new(vs.root() / "encoder", &shape, &cfg.net);
-        let head = Mlp::new(
-            vs.root() / "head",
-            encoder.output_dim(),
-            &cfg.net.hidden,
-            2,
-            false,
-        );
+        let (encoder, head) = crate::seeding::with_seed(seed, || {
+            let encoder = StateEncoder::new(vs.root() / "encoder", &shape, &cfg.net);
+            let head = Mlp::new(
+                vs.root() / "head",
+                encoder.output_dim(),
+                &cfg.net.hidden,
+                2,
+                false,
+            );
+            (encoder, head)
+        });
         let mut params: Vec<(String, Tensor)> = vs.variables().into_iter().collect();
         params.sort_by(|a, b| a.0.cmp(&b.0));
         let opt = AdamW::new(params, cfg.lr, cfg.weight_decay);
