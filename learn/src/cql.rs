@@ -17,7 +17,7 @@ use crate::config::{CqlConfig, ObsShape};
 use crate::error::{LearnError, Result};
 use crate::nets::{half_width, Actor, Critic};
 use crate::normalize::ObsNormalizer;
-use crate::optim::AdamW;
+use crate::optim::{AdamW, PolyakTarget};
 
 /// The random draws of one update, made on the host from (seed, step) so that an update is
 /// reproducible, a resumed run continues exactly, and a reference implementation can be fed
@@ -79,6 +79,8 @@ pub struct Cql {
     target: Critic,
     actor_opt: AdamW,
     critic_opt: AdamW,
+    /// The target critic's weights as one buffer laid out like the critic optimizer's.
+    target_flat: PolyakTarget,
     half: Tensor,
     /// Input normalisation the agent was trained with (saved in its checkpoints).
     pub normalizer: ObsNormalizer,
@@ -124,6 +126,7 @@ impl Cql {
             config.critic_lr,
             config.weight_decay,
         );
+        let target_flat = PolyakTarget::bind(named_trainables(&target_vs));
         Ok(Self {
             half: half_width(device),
             scaler: LossScaler::new(config.mixed_precision && device.is_cuda()),
@@ -139,6 +142,7 @@ impl Cql {
             target,
             actor_opt,
             critic_opt,
+            target_flat,
             normalizer: ObsNormalizer::identity(device),
             step: 0,
         })
@@ -207,10 +211,11 @@ impl Cql {
         let critic_loss = &td_loss + &cql_loss;
         self.critic_opt.zero_grad();
         self.scaler.scale_loss(&critic_loss).backward();
-        let critic_overflow = self.scaler.unscale(&self.critic_opt.gradients());
-        let critic_grad_norm = self.critic_opt.clip_grad_norm(cfg.grad_clip_norm);
+        let critic_grad = self.critic_opt.gradient();
+        let critic_overflow = self.scaler.unscale(std::slice::from_ref(&critic_grad));
+        let critic_grad_norm = AdamW::clip(&critic_grad, cfg.grad_clip_norm);
         if !critic_overflow {
-            self.critic_opt.step();
+            self.critic_opt.step_with(&critic_grad);
         }
 
         // The actor is judged by the freshly updated Q heads on the same (detached) encoding.
@@ -227,10 +232,11 @@ impl Cql {
         });
         self.actor_opt.zero_grad();
         self.scaler.scale_loss(&actor_loss).backward();
-        let actor_overflow = self.scaler.unscale(&self.actor_opt.gradients());
-        let actor_grad_norm = self.actor_opt.clip_grad_norm(cfg.grad_clip_norm);
+        let actor_grad = self.actor_opt.gradient();
+        let actor_overflow = self.scaler.unscale(std::slice::from_ref(&actor_grad));
+        let actor_grad_norm = AdamW::clip(&actor_grad, cfg.grad_clip_norm);
         if !actor_overflow {
-            self.actor_opt.step();
+            self.actor_opt.step_with(&actor_grad);
         }
         self.critic_opt.zero_grad();
         self.scaler.update(critic_overflow || actor_overflow);
@@ -260,16 +266,8 @@ impl Cql {
     }
 
     fn polyak(&mut self) {
-        let tau = self.config.tau;
-        let source = self.critic_vs.variables();
-        tch::no_grad(|| {
-            for (name, mut t) in self.target_vs.variables() {
-                if let Some(s) = source.get(&name) {
-                    t *= 1.0 - tau;
-                    t += s * tau;
-                }
-            }
-        });
+        let source = self.critic_opt.flat_params();
+        self.target_flat.update(source, self.config.tau);
     }
 
     /// Every tensor of the agent's state by name: weights, target weights, optimizer moments.
