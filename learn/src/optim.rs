@@ -52,7 +52,11 @@ impl FlatParams {
 
     /// A buffer of the same layout as `flat` with `of(param)` for each parameter.
     fn gather(&self, of: impl Fn(&Tensor) -> Tensor) -> Tensor {
-        let parts: Vec<Tensor> = self.params.iter().map(|(_, p)| of(p).reshape([-1])).collect();
+        let parts: Vec<Tensor> = self
+            .params
+            .iter()
+            .map(|(_, p)| of(p).reshape([-1]))
+            .collect();
         Tensor::cat(&parts, 0)
     }
 

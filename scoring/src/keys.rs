@@ -78,8 +78,13 @@ impl TransitionKeys {
 
     /// The transitions of a store, with its training flags.
     pub fn from_dataset(ds: &Dataset) -> Result<Self> {
+        Self::from_dataset_where(ds, |_| true)
+    }
+
+    /// The transitions of the store's scenarios whose id `keep` accepts.
+    pub fn from_dataset_where(ds: &Dataset, keep: impl Fn(&str) -> bool) -> Result<Self> {
         let mut keys = Self::new();
-        for e in ds.scenarios() {
+        for e in ds.scenarios().iter().filter(|e| keep(&e.id)) {
             let steps = e
                 .transitions
                 .clone()

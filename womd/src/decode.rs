@@ -610,23 +610,12 @@ pub fn scenario_from_example(ex: &proto::Example, loc: &RecordLocation) -> Resul
     let a = kept.len();
     let n = a * t;
     let mut o = Objects {
-        num_objects: a,
-        num_steps: t,
         id: kept.iter().map(|&r| ids[r] as i64).collect(),
         object_type: kept
             .iter()
             .map(|&r| ObjectType::from_i32(types[r] as i32))
             .collect(),
-        x: vec![0.0; n],
-        y: vec![0.0; n],
-        z: vec![0.0; n],
-        yaw: vec![0.0; n],
-        length: vec![0.0; n],
-        width: vec![0.0; n],
-        height: vec![0.0; n],
-        vel_x: vec![0.0; n],
-        vel_y: vec![0.0; n],
-        valid: vec![false; n],
+        ..Objects::zeroed(a, t, n)
     };
     let mut step_micros: Vec<Option<i64>> = vec![None; t];
     let mut step0 = 0;

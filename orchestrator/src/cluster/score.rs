@@ -25,16 +25,9 @@ const DONE_FILE: &str = "PART_DONE";
 
 /// The part's own keys: the store's keys of the scenarios in `part`.
 fn part_keys(ds: &features::store::Dataset, part: Partition) -> anyhow::Result<TransitionKeys> {
-    let mut keys = TransitionKeys::new();
-    for e in ds.scenarios().iter().filter(|e| part.contains(&e.id)) {
-        let steps = e
-            .transitions
-            .clone()
-            .map(|i| ds.transition_step(i))
-            .collect();
-        keys.insert(&e.id, e.train, steps)?;
-    }
-    Ok(keys)
+    Ok(TransitionKeys::from_dataset_where(ds, |id| {
+        part.contains(id)
+    })?)
 }
 
 fn parts_root(ctx: &Context, scores: &Path) -> PathBuf {

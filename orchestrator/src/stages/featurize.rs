@@ -5,34 +5,12 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use features::store::{build_store, Dataset, FileSource, ScenarioSource, StoreConfig};
-use womd::{ReadOptions, Scenario};
+use features::store::{build_store, Dataset, FileSource, StoreConfig};
+use womd::ReadOptions;
 
 use super::data::Index;
 use super::{is_done, json, mark_done, stable_hash, stage_dir};
 use crate::progress;
-
-/// A file source that keeps only the listed scenario ids.
-struct Kept<'a> {
-    inner: FileSource,
-    keep: &'a BTreeSet<String>,
-}
-
-impl ScenarioSource for Kept<'_> {
-    fn unit_names(&self) -> Vec<String> {
-        self.inner.unit_names()
-    }
-    fn open_unit(
-        &self,
-        unit: usize,
-    ) -> features::Result<Box<dyn Iterator<Item = features::Result<Scenario>> + Send + '_>> {
-        let keep = self.keep;
-        let it = self.inner.open_unit(unit)?;
-        Ok(Box::new(it.filter(move |s| {
-            s.as_ref().map_or(true, |s| keep.contains(&s.id))
-        })))
-    }
-}
 
 /// The store stage's key, folder and resolved config (training ids from the split).
 pub fn store_stage(
@@ -59,10 +37,8 @@ pub fn featurize_stage(
     let (key, dir, cfg) = store_stage(root, index, cfg)?;
     if !is_done(&dir, &key) {
         let keep: BTreeSet<String> = index.train.union(&index.validation).cloned().collect();
-        let source = Kept {
-            inner: FileSource::new(index.files.clone(), ReadOptions::default()),
-            keep: &keep,
-        };
+        let source = FileSource::new(index.files.clone(), ReadOptions::default())
+            .with_id_filter(std::sync::Arc::new(move |id: &str| keep.contains(id)));
         let pb = progress::bar("featurize", index.files.len() as u64);
         let report = build_store(
             &dir,

@@ -25,7 +25,7 @@ const OBJECT_STATE: &Known = &[
 
 impl Objects {
     /// Columns of `n` zeroed entries (`n` is `a * t`, or 0 when the payload cannot back them).
-    pub(super) fn zeroed(a: usize, t: usize, n: usize) -> Self {
+    pub(crate) fn zeroed(a: usize, t: usize, n: usize) -> Self {
         Self {
             num_objects: a,
             num_steps: t,
