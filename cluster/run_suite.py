@@ -4,9 +4,10 @@
         --work-dir /shared/runs/paper --shards 64
 
 Order: synth parts → merge → index → featurize parts → merge → score parts (heuristic scores,
-rarity histograms) → merge (the scouts train there, on a GPU when the cluster has one) → one training task per agent and seed (one
-GPU each when there are GPUs) → `run-suite` on the finished stages, which finds everything
-cached, evaluates and writes the table. The work folder and the repository must be on storage
+rarity histograms) → merge (the scouts train there, on a GPU when the cluster has one) → one
+training task per agent and seed (one GPU each when there are GPUs) → evaluation parts (every
+driver on the part's evaluation scenarios) → merge → `run-suite` on the finished stages, which
+finds everything cached and writes the table. The work folder and the repository must be on storage
 every node sees at the same path.
 """
 
@@ -125,7 +126,15 @@ class Pipeline:
             for a in plan["agents"]
         ]
         self.run(steps, num_gpus=g)
-        print("evaluate and report", flush=True)
+        print("evaluate", flush=True)
+        n = self.shards
+        parts = [
+            self.step(f"evaluate-{i:05d}-of-{n:05d}", "shard", "evaluate", "--shard", f"{i}/{n}", *self.seeds, *self.suite, threads=self.threads)
+            for i in range(n)
+        ]
+        self.run(parts, num_gpus=g)
+        self.run([self.step("merge-evaluate", "merge", "evaluate", "--shards", str(n), *self.seeds, *self.suite)])
+        print("report", flush=True)
         final = ["run-suite", *self.seeds, *self.suite]
         if self.results:
             final += ["--results-dir", self.results]

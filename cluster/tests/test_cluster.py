@@ -99,9 +99,13 @@ def test_sharded_suite_equals_one_process(cluster, single):
     # states wall time and revision), are byte-identical.
     assert_same(tree(single_work, set()), tree(work, {"parts"}))
     assert_same(tree(single_results, {"report.md"}), tree(results, {"report.md"}))
-    # Each data stage really ran in parts, on both worker nodes.
-    done = list((work / "parts" / "tasks").glob("featurize-*.done"))
-    assert len(done) == SHARDS
+    # Featurization and evaluation really ran in parts.
+    for stage in ("featurize", "evaluate"):
+        done = list((work / "parts" / "tasks").glob(f"{stage}-*.done"))
+        assert len(done) == SHARDS, stage
+    # The evaluation merge, not the final run-suite, produced the episode records.
+    merged = [p for p in (work / "parts").glob("eval-*/part-*") if (p / "records.json").exists()]
+    assert len(merged) == SHARDS
     shutil.move(str(work), str(work.parent / "cluster-work"))
     shutil.move(str(results), str(results.parent / "cluster-results"))
 

@@ -74,7 +74,9 @@ impl Default for EvalConfig {
 }
 
 /// One episode under one protocol: the row of the per-episode CSV.
-#[derive(Debug, Clone, PartialEq)]
+/// Serialisable without loss (`serde_json` with `float_roundtrip`), so records evaluated in
+/// parts on other machines merge into exactly the records of one run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeRecord {
     pub scenario_id: String,
     pub agent: String,

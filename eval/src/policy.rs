@@ -59,7 +59,7 @@ impl SdcDriver<'_> {
 }
 
 /// Why one episode failed, and at which step (None: before the first step).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Failure {
     pub step: Option<usize>,
     pub reason: String,

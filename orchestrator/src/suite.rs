@@ -6,16 +6,18 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use eval::SdcDriver;
 
 use crate::config::SuiteConfig;
 use crate::progress;
 use crate::stages::data::{load_scenarios, synth_shards, synth_stage, Index};
-use crate::stages::evaluate::{eval_config, run_agent, run_driver, write_results, RunFacts};
+use crate::stages::evaluate::{
+    eval_stage, evaluate_all, logged_ids, read_records, write_records, write_results, RunFacts,
+    RECORDS,
+};
 use crate::stages::featurize::featurize_stage;
 use crate::stages::score::{score_stage, Scores};
-use crate::stages::train::{folder_name, train_agent, AGENTS};
-use crate::stages::{json, stable_hash};
+use crate::stages::train::{train_agent, AGENTS};
+use crate::stages::{is_done, mark_done, stable_hash};
 
 /// Where a suite reads and writes.
 pub struct SuitePaths {
@@ -155,51 +157,26 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     }
     pb.finish_and_clear();
 
-    let eval_scenarios = load_scenarios(&index.files, &index.eval)?;
-    let keep: Vec<String> = index
-        .eval
-        .iter()
-        .take(cfg.eval.log_episodes)
-        .cloned()
-        .collect();
-    let eval_root = work.join(format!(
-        "eval-{}",
-        &stable_hash(&[&store_key, &json(&cfg.eval)?, &json(&cfg.train)?])[..12]
-    ));
-    let mut records = Vec::new();
-    let pb = progress::bar("evaluate", (2 + runs.len()) as u64);
-    let refs = [
-        (SdcDriver::ExpertLog, "expert_log"),
-        (SdcDriver::ConstantVelocity, "constant_velocity"),
-    ];
-    for (driver, folder) in refs {
-        pb.set_message(folder);
-        records.extend(run_driver(
-            &eval_root.join(folder),
+    let keep = logged_ids(&index.eval, cfg.eval.log_episodes);
+    let (eval_key, eval_root) = eval_stage(work, &store_key, cfg, &runs, backend.name())?;
+    let records = if is_done(&eval_root, &eval_key) {
+        // Evaluated before, or in parts on a cluster and merged (`merge evaluate`).
+        read_records(&eval_root.join(RECORDS))?
+    } else {
+        let eval_scenarios = load_scenarios(&index.files, &index.eval)?;
+        let records = evaluate_all(
+            &eval_root,
             &eval_scenarios,
-            driver,
-            &eval_config(&cfg.eval, 0, &keep),
-            backend.as_mut(),
-        )?);
-        pb.inc(1);
-    }
-    for (name, seed, dir) in &runs {
-        pb.set_message(format!("{name} seed {seed}"));
-        let out = eval_root
-            .join(folder_name(name))
-            .join(format!("seed-{seed}"));
-        records.extend(run_agent(
-            &out,
-            &eval_scenarios,
-            name,
-            dir,
-            &eval_config(&cfg.eval, *seed, &keep),
+            &runs,
+            &cfg.eval,
+            &keep,
             device,
             backend.as_mut(),
-        )?);
-        pb.inc(1);
-    }
-    pb.finish_and_clear();
+        )?;
+        write_records(&eval_root.join(RECORDS), &records)?;
+        mark_done(&eval_root, &eval_key, &cfg.eval)?;
+        records
+    };
 
     let curves = runs
         .iter()

@@ -8,6 +8,7 @@
 //! one-machine run writes, with the same `DONE.json`, so `run-suite` on the same work folder
 //! finds the stage finished.
 
+mod evaluate;
 mod featurize;
 mod index;
 mod score;
@@ -33,6 +34,8 @@ pub enum ShardCommand {
     Score(PartArgs),
     /// Train one agent for one seed (the scores must be there).
     Train(TrainArgs),
+    /// Evaluate the references and every trained run on one part of the evaluation set.
+    Evaluate(EvalArgs),
     /// Print what the launcher needs to plan a run (JSON): stages, agents, seeds.
     Plan(PlanArgs),
     /// List the input scenarios and the split once, for the parts to share.
@@ -47,6 +50,32 @@ pub enum MergeCommand {
     Featurize(MergeArgs),
     /// Merge the score parts and score the rest (every family; the scouts train here).
     Score(MergeArgs),
+    /// Merge the evaluation parts' records into the folder run-suite reads them from.
+    Evaluate(EvalMergeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The part, INDEX/COUNT (0-based): evaluation scenarios with fnv1a64(id) mod COUNT = INDEX.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Partition,
+    /// Training seeds per agent (overrides the preset, as in run-suite).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    #[command(flatten)]
+    pub suite: SuiteArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalMergeArgs {
+    /// How many parts there are (all of them must be finished).
+    #[arg(long, value_name = "N")]
+    pub shards: usize,
+    /// Training seeds per agent (overrides the preset, as in run-suite).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    #[command(flatten)]
+    pub suite: SuiteArgs,
 }
 
 #[derive(Debug, Args)]
@@ -102,6 +131,15 @@ pub(crate) struct Context {
 }
 
 impl Context {
+    /// The context with `--seeds` applied.
+    fn with_seeds(suite: &SuiteArgs, seeds: Option<usize>) -> anyhow::Result<Self> {
+        let mut ctx = Self::new(suite)?;
+        if let Some(n) = seeds {
+            ctx.cfg.seeds = n;
+        }
+        Ok(ctx)
+    }
+
     fn new(suite: &SuiteArgs) -> anyhow::Result<Self> {
         let cfg = crate::load_config(suite)?;
         let paths = crate::suite::default_paths(
@@ -130,6 +168,9 @@ pub fn shard(cmd: &ShardCommand) -> anyhow::Result<ExitCode> {
         ShardCommand::Featurize(a) => featurize::part(&Context::new(&a.suite)?, a.shard),
         ShardCommand::Score(a) => score::part(&Context::new(&a.suite)?, a.shard),
         ShardCommand::Train(a) => train::one(&Context::new(&a.suite)?, &a.agent, a.seed),
+        ShardCommand::Evaluate(a) => {
+            evaluate::part(&Context::with_seeds(&a.suite, a.seeds)?, a.shard)
+        }
         ShardCommand::Plan(a) => train::plan(&Context::new(&a.suite)?, a.seeds),
         ShardCommand::Index(a) => index::load_index(&Context::new(&a.suite)?).map(|(i, _)| {
             println!(
@@ -149,6 +190,9 @@ pub fn merge(cmd: &MergeCommand) -> anyhow::Result<ExitCode> {
         MergeCommand::Synth(a) => synth::merge(&Context::new(&a.suite)?, a.shards),
         MergeCommand::Featurize(a) => featurize::merge(&Context::new(&a.suite)?, a.shards),
         MergeCommand::Score(a) => score::merge(&Context::new(&a.suite)?, a.shards),
+        MergeCommand::Evaluate(a) => {
+            evaluate::merge(&Context::with_seeds(&a.suite, a.seeds)?, a.shards)
+        }
     }?;
     Ok(ExitCode::SUCCESS)
 }

@@ -11,9 +11,116 @@ use eval::{
 };
 use womd::Scenario;
 
-use crate::config::EvalSection;
+use crate::config::{EvalSection, SuiteConfig};
 use crate::policy::CqlPolicy;
 use crate::progress;
+use crate::stages::train::folder_name;
+use crate::stages::{json, stable_hash};
+
+/// A trained run to evaluate: agent name, training seed, run folder.
+pub type TrainedRun = (&'static str, u64, PathBuf);
+
+/// Every episode record of a finished evaluation stage, lossless (`records.json`).
+pub const RECORDS: &str = "records.json";
+
+/// The evaluation stage's key and folder: the store, the eval and train configs, the runs and
+/// the backend. The folder is `<work>/eval-<hash>`; `DONE.json` there holds the key.
+pub fn eval_stage(
+    work: &Path,
+    store_key: &str,
+    cfg: &SuiteConfig,
+    runs: &[TrainedRun],
+    backend: &str,
+) -> anyhow::Result<(String, PathBuf)> {
+    let (eval, train) = (json(&cfg.eval)?, json(&cfg.train)?);
+    let root = work.join(format!(
+        "eval-{}",
+        &stable_hash(&[store_key, &eval, &train])[..12]
+    ));
+    let run_list: Vec<String> = runs.iter().map(|(a, s, _)| format!("{a}/{s}")).collect();
+    let key = stable_hash(&[
+        "evaluate",
+        store_key,
+        &eval,
+        &train,
+        &run_list.join(","),
+        backend,
+    ]);
+    Ok((key, root))
+}
+
+/// The ids whose rollouts are logged (MCAP, filmstrips): the first `log_episodes` of the
+/// evaluation set.
+pub fn logged_ids(eval_ids: &std::collections::BTreeSet<String>, n: usize) -> Vec<String> {
+    eval_ids.iter().take(n).cloned().collect()
+}
+
+/// The reference drivers, in table order, with their folder names.
+pub fn references() -> [(SdcDriver<'static>, &'static str); 2] {
+    [
+        (SdcDriver::ExpertLog, "expert_log"),
+        (SdcDriver::ConstantVelocity, "constant_velocity"),
+    ]
+}
+
+/// The folder of a run's evaluation under the stage folder.
+pub fn run_folder(root: &Path, agent: &str, seed: u64) -> PathBuf {
+    root.join(folder_name(agent)).join(format!("seed-{seed}"))
+}
+
+/// Evaluates the references and every run on `scenarios`, each driver's outputs in its
+/// folder under `root`; returns the records in table order (drivers, then scenario id).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_all(
+    root: &Path,
+    scenarios: &[Scenario],
+    runs: &[TrainedRun],
+    section: &EvalSection,
+    keep: &[String],
+    device: tch::Device,
+    backend: &mut dyn StepBackend,
+) -> anyhow::Result<Vec<EpisodeRecord>> {
+    let mut records = Vec::new();
+    let pb = progress::bar("evaluate", (2 + runs.len()) as u64);
+    for (driver, folder) in references() {
+        pb.set_message(folder);
+        records.extend(run_driver(
+            &root.join(folder),
+            scenarios,
+            driver,
+            &eval_config(section, 0, keep),
+            backend,
+        )?);
+        pb.inc(1);
+    }
+    for (name, seed, dir) in runs {
+        pb.set_message(format!("{name} seed {seed}"));
+        records.extend(run_agent(
+            &run_folder(root, name, *seed),
+            scenarios,
+            name,
+            dir,
+            &eval_config(section, *seed, keep),
+            device,
+            backend,
+        )?);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    Ok(records)
+}
+
+pub fn write_records(path: &Path, records: &[EpisodeRecord]) -> anyhow::Result<()> {
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_vec(records)?)
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+pub fn read_records(path: &Path) -> anyhow::Result<Vec<EpisodeRecord>> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_slice(&bytes).with_context(|| format!("parsing {}", path.display()))
+}
 
 pub fn eval_config(section: &EvalSection, seed: u64, keep: &[String]) -> EvalConfig {
     EvalConfig {
@@ -38,8 +145,12 @@ pub fn run_driver(
     backend: &mut dyn StepBackend,
 ) -> anyhow::Result<Vec<EpisodeRecord>> {
     let name = driver.name();
-    let result = eval::evaluate_with(scenarios, driver, cfg, backend)
+    let mut result = eval::evaluate_with(scenarios, driver, cfg, backend)
         .with_context(|| format!("evaluating {name} on the {} backend", backend.name()))?;
+    // One canonical order (by scenario, protocols as evaluated), whatever the batches were.
+    result
+        .records
+        .sort_by(|a, b| a.scenario_id.cmp(&b.scenario_id));
     std::fs::create_dir_all(out)?;
     eval::table::write_episodes(&out.join("episodes.csv"), &result.records)?;
     for r in &result.rollouts {
@@ -75,10 +186,7 @@ pub fn run_agent(
 ) -> anyhow::Result<Vec<EpisodeRecord>> {
     let agent = learn::train::load_agent(run_dir, device)
         .with_context(|| format!("loading {}", run_dir.display()))?;
-    let mut policy = CqlPolicy {
-        agent,
-        name: agent_name.to_string(),
-    };
+    let mut policy = CqlPolicy::new(agent, agent_name, cfg.batch_size);
     run_driver(out, scenarios, SdcDriver::Policy(&mut policy), cfg, backend)
 }
 
