@@ -8,16 +8,15 @@ use std::time::Instant;
 use anyhow::Context;
 
 use crate::config::SuiteConfig;
-use crate::progress;
 use crate::stages::data::{load_scenarios, synth_shards, synth_stage, Index};
 use crate::stages::evaluate::{
     eval_stage, evaluate_all, logged_ids, read_records, write_records, write_results, RunFacts,
     RECORDS,
 };
-use crate::stages::featurize::featurize_stage;
+use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
 use crate::stages::score::{score_stage, Scores};
-use crate::stages::train::{train_agent, AGENTS};
-use crate::stages::{is_done, mark_done, stable_hash};
+use crate::stages::train::train_all;
+use crate::stages::{is_done, mark_done};
 
 /// Where a suite reads and writes.
 pub struct SuitePaths {
@@ -87,7 +86,7 @@ pub fn score_only(
 ) -> anyhow::Result<Scores> {
     let device = learn::device::select(&cfg.train.device)?;
     let p = prepare(cfg, paths)?;
-    let store_key = stable_hash(&["store", &p.store_dir.display().to_string()]);
+    let store_key = store_key(&p.store_dir);
     score_stage(
         &paths.work,
         &store_key,
@@ -115,7 +114,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         ds,
     } = prepare(cfg, paths)?;
 
-    let store_key = stable_hash(&["store", &store_dir.display().to_string()]);
+    let store_key = store_key(&store_dir);
     let scores = score_stage(
         work,
         &store_key,
@@ -129,33 +128,17 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         &[scoring::ScoreKind::Hybrid],
     )?;
 
-    let validation: Vec<usize> = index
-        .validation
-        .iter()
-        .filter_map(|id| ds.scenario_index(id))
-        .collect();
     let seeds: Vec<u64> = (0..cfg.seeds as u64).map(|k| cfg.seed + k).collect();
-    let total = (AGENTS.len() * seeds.len()) as u64 * cfg.train.cql.steps;
-    let pb = progress::bar("train", total);
-    let mut runs = Vec::new();
-    for &seed in &seeds {
-        for agent in &AGENTS {
-            let dir = train_agent(
-                work,
-                &store_key,
-                &ds,
-                &validation,
-                &scores,
-                agent,
-                &cfg.train,
-                seed,
-                device,
-                &pb,
-            )?;
-            runs.push((agent.name, seed, dir));
-        }
-    }
-    pb.finish_and_clear();
+    let runs = train_all(
+        work,
+        &store_key,
+        &ds,
+        &validation_rows(&index, &ds),
+        &scores,
+        &cfg.train,
+        &seeds,
+        device,
+    )?;
 
     let keep = logged_ids(&index.eval, cfg.eval.log_episodes);
     let (eval_key, eval_root) = eval_stage(work, &store_key, cfg, &runs, backend.name())?;

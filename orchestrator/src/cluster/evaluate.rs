@@ -14,13 +14,12 @@ use womd::Partition;
 use super::index::load_index;
 use super::train::store_and_scores;
 use super::Context;
-use crate::progress;
 use crate::stages::data::load_scenarios;
 use crate::stages::evaluate::{
     eval_stage, evaluate_all, logged_ids, read_records, references, run_folder, write_records,
     TrainedRun, RECORDS,
 };
-use crate::stages::train::{train_agent, AGENTS};
+use crate::stages::train::train_all;
 use crate::stages::{is_done, mark_done};
 
 /// The suite's trained runs (finished by the train tasks; a missing one trains here) and the
@@ -32,26 +31,17 @@ fn runs_and_stage(
 ) -> anyhow::Result<(Vec<TrainedRun>, String, PathBuf)> {
     let (ds, store_key, scores, validation) = store_and_scores(ctx, device)?;
     let cfg = &ctx.cfg;
-    let pb = progress::bar("train", 0);
-    let mut runs = Vec::new();
-    for seed in (0..cfg.seeds as u64).map(|k| cfg.seed + k) {
-        for agent in &AGENTS {
-            let dir = train_agent(
-                &ctx.work,
-                &store_key,
-                &ds,
-                &validation,
-                &scores,
-                agent,
-                &cfg.train,
-                seed,
-                device,
-                &pb,
-            )?;
-            runs.push((agent.name, seed, dir));
-        }
-    }
-    pb.finish_and_clear();
+    let seeds: Vec<u64> = (0..cfg.seeds as u64).map(|k| cfg.seed + k).collect();
+    let runs = train_all(
+        &ctx.work,
+        &store_key,
+        &ds,
+        &validation,
+        &scores,
+        &cfg.train,
+        &seeds,
+        device,
+    )?;
     let (key, root) = eval_stage(&ctx.work, &store_key, cfg, &runs, backend)?;
     Ok((runs, key, root))
 }

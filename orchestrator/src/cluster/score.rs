@@ -8,7 +8,7 @@
 //! cluster has one), and writes the stage folder one `run-suite` process writes.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context as _};
 use scoring::{rarity::actions_from_dataset, ActionHistogram, ScoreKind, ScoreSet, TransitionKeys};
@@ -16,9 +16,8 @@ use womd::Partition;
 
 use super::index::load_index;
 use super::Context;
-use crate::stages::featurize::featurize_stage;
+use crate::stages::featurize::{featurize_stage, store_key};
 use crate::stages::score::{heuristic_of, score_stage_with, scores_dir, Precomputed, ScoreInputs};
-use crate::stages::stable_hash;
 
 const HISTOGRAM_FILE: &str = "rarity_histogram.json";
 const DONE_FILE: &str = "PART_DONE";
@@ -30,14 +29,20 @@ fn part_keys(ds: &features::store::Dataset, part: Partition) -> anyhow::Result<T
     })?)
 }
 
-fn parts_root(ctx: &Context, scores: &Path) -> PathBuf {
-    ctx.parts_dir(scores)
+/// What the parts and the merge of the score stage share: the index, the store and the
+/// stage folder they write for.
+struct Inputs {
+    index: crate::stages::data::Index,
+    events: Option<PathBuf>,
+    ds: features::store::Dataset,
+    store_key: String,
+    dir: PathBuf,
 }
 
-pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
-    let (index, _) = load_index(ctx)?;
+fn inputs(ctx: &Context) -> anyhow::Result<Inputs> {
+    let (index, events) = load_index(ctx)?;
     let (store_dir, ds) = featurize_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
-    let store_key = stable_hash(&["store", &store_dir.display().to_string()]);
+    let store_key = store_key(&store_dir);
     let cfg = &ctx.cfg;
     let (_, dir) = scores_dir(
         &ctx.work,
@@ -47,7 +52,19 @@ pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
         cfg.seed,
         &[ScoreKind::Hybrid],
     )?;
-    let out = parts_root(ctx, &dir).join(part.stem());
+    Ok(Inputs {
+        index,
+        events,
+        ds,
+        store_key,
+        dir,
+    })
+}
+
+pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
+    let Inputs { index, ds, dir, .. } = inputs(ctx)?;
+    let cfg = &ctx.cfg;
+    let out = ctx.parts_dir(&dir).join(part.stem());
     if out.join(DONE_FILE).is_file() {
         println!("score part {part}: {} is finished", out.display());
         return Ok(());
@@ -84,23 +101,19 @@ pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
 }
 
 pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
-    let (index, events) = load_index(ctx)?;
-    let (store_dir, ds) = featurize_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
-    let store_key = stable_hash(&["store", &store_dir.display().to_string()]);
+    let Inputs {
+        index,
+        events,
+        ds,
+        store_key,
+        dir,
+    } = inputs(ctx)?;
     let cfg = &ctx.cfg;
-    let (_, dir) = scores_dir(
-        &ctx.work,
-        &store_key,
-        &cfg.scoring,
-        &cfg.scouts,
-        cfg.seed,
-        &[ScoreKind::Hybrid],
-    )?;
     let keys = TransitionKeys::from_dataset(&ds)?;
     let mut heuristic: Option<ScoreSet> = None;
     let mut hist = ActionHistogram::new();
     for part in Partition::all(count) {
-        let pdir = parts_root(ctx, &dir).join(part.stem());
+        let pdir = ctx.parts_dir(&dir).join(part.stem());
         if !pdir.join(DONE_FILE).is_file() {
             bail!(
                 "score part {part} is not finished ({} missing)",

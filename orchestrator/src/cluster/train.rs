@@ -5,9 +5,8 @@ use anyhow::{bail, Context as _};
 use super::index::load_index;
 use super::Context;
 use crate::progress;
-use crate::stages::featurize::featurize_stage;
+use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
 use crate::stages::score::{score_stage, Scores};
-use crate::stages::stable_hash;
 use crate::stages::train::{train_agent, AGENTS};
 
 /// The finished store and the scores of the suite (scoring runs here if it has not yet).
@@ -17,7 +16,7 @@ pub(super) fn store_and_scores(
 ) -> anyhow::Result<(features::store::Dataset, String, Scores, Vec<usize>)> {
     let (index, events) = load_index(ctx)?;
     let (store_dir, ds) = featurize_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
-    let store_key = stable_hash(&["store", &store_dir.display().to_string()]);
+    let store_key = store_key(&store_dir);
     let cfg = &ctx.cfg;
     let scores = score_stage(
         &ctx.work,
@@ -31,11 +30,7 @@ pub(super) fn store_and_scores(
         device,
         &[scoring::ScoreKind::Hybrid],
     )?;
-    let validation = index
-        .validation
-        .iter()
-        .filter_map(|id| ds.scenario_index(id))
-        .collect();
+    let validation = validation_rows(&index, &ds);
     Ok((ds, store_key, scores, validation))
 }
 

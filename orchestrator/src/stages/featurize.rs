@@ -28,6 +28,20 @@ pub fn store_stage(
     Ok((key, dir, cfg))
 }
 
+/// The key later stages cache under: the store folder (itself named by the store's key).
+pub fn store_key(store_dir: &Path) -> String {
+    stable_hash(&["store", &store_dir.display().to_string()])
+}
+
+/// The store rows of the index's validation scenarios (held out from training, for curves).
+pub fn validation_rows(index: &Index, ds: &Dataset) -> Vec<usize> {
+    index
+        .validation
+        .iter()
+        .filter_map(|id| ds.scenario_index(id))
+        .collect()
+}
+
 /// Builds (or resumes) the store of the index's training and validation scenarios.
 pub fn featurize_stage(
     root: &Path,

@@ -182,3 +182,31 @@ pub fn train_agent(
         }
     }
 }
+
+/// Every agent for every seed of the suite (finished runs come from their cache), in table
+/// order: seeds, then agents. Returns (agent, seed, run folder).
+#[allow(clippy::too_many_arguments)]
+pub fn train_all(
+    root: &Path,
+    store_key: &str,
+    ds: &Dataset,
+    validation: &[usize],
+    scores: &Scores,
+    section: &TrainSection,
+    seeds: &[u64],
+    device: tch::Device,
+) -> anyhow::Result<Vec<(&'static str, u64, PathBuf)>> {
+    let total = (AGENTS.len() * seeds.len()) as u64 * section.cql.steps;
+    let pb = progress::bar("train", total);
+    let mut runs = Vec::new();
+    for &seed in seeds {
+        for agent in &AGENTS {
+            let dir = train_agent(
+                root, store_key, ds, validation, scores, agent, section, seed, device, &pb,
+            )?;
+            runs.push((agent.name, seed, dir));
+        }
+    }
+    pb.finish_and_clear();
+    Ok(runs)
+}
