@@ -45,18 +45,20 @@ pub trait Sampler {
     }
 }
 
+/// Scenario `s` of the store, or an out-of-range error naming the store's size.
+fn scenario_entry(ds: &Dataset, s: usize) -> Result<&crate::store::ScenarioEntry> {
+    ds.scenarios().get(s).ok_or(FeaturesError::IndexOutOfRange {
+        what: "scenario",
+        index: s,
+        len: ds.num_scenarios(),
+    })
+}
+
 /// The transitions of the chosen scenarios, in store order.
 fn pool(ds: &Dataset, scenarios: &[usize]) -> Result<Vec<usize>> {
     let mut out = Vec::new();
     for &s in scenarios {
-        let e = ds
-            .scenarios()
-            .get(s)
-            .ok_or(FeaturesError::IndexOutOfRange {
-                what: "scenario",
-                index: s,
-                len: ds.num_scenarios(),
-            })?;
+        let e = scenario_entry(ds, s)?;
         out.extend(e.transitions.clone());
     }
     if out.is_empty() {
@@ -195,14 +197,7 @@ impl ScenarioSampler {
         let mut ranges = Vec::new();
         let mut weights = Vec::new();
         for &s in scenarios {
-            let e = ds
-                .scenarios()
-                .get(s)
-                .ok_or(FeaturesError::IndexOutOfRange {
-                    what: "scenario",
-                    index: s,
-                    len: ds.num_scenarios(),
-                })?;
+            let e = scenario_entry(ds, s)?;
             let v = *scores
                 .get(&e.id)
                 .ok_or_else(|| FeaturesError::MissingScore {
