@@ -15,6 +15,35 @@ TORCH_VERSION="2.13.0"
 
 command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust stable (rustup) first" >&2; exit 1; }
 
+# pip fetches every wheel of a resolution before it installs any, and keeps a second copy in its
+# cache: for torch's CUDA build that peaks near three times the 4.5 GB it installs, more than some
+# machines have free. So resolve once, then install one package per pip call without the cache,
+# each wheel deleted before the next is fetched. Arguments: venv, names to leave out (space
+# separated), requirements.
+install_one_at_a_time() {
+    local venv="$1" skip="$2"
+    shift 2
+    local report
+    report="$(mktemp)"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check --no-cache-dir \
+        --dry-run --ignore-installed --report "$report" "$@"
+    local pins
+    pins="$("$venv/bin/python" - "$report" "$skip" <<'PY'
+import json, sys
+skip = set(sys.argv[2].split())
+for item in json.load(open(sys.argv[1]))["install"]:
+    meta = item["metadata"]
+    if meta["name"].lower() not in skip:
+        print(f"{meta['name']}=={meta['version']}")
+PY
+)"
+    rm -f "$report"
+    local pin
+    for pin in $pins; do
+        "$venv/bin/pip" install --quiet --disable-pip-version-check --no-cache-dir --no-deps "$pin"
+    done
+}
+
 needs_torch() {
     # Only the crates that train or run networks depend on tch; set up libtorch when one is a member.
     grep -q '^tch' "$ROOT/Cargo.toml" 2>/dev/null
@@ -26,8 +55,9 @@ if needs_torch; then
         python3 -m venv "$VENV"
     fi
     if ! "$VENV/bin/python" -c "import torch, sys; import numpy, safetensors; sys.exit(torch.__version__.split('+')[0] != '$TORCH_VERSION')" 2>/dev/null; then
-        echo "setup: installing torch==$TORCH_VERSION into $VENV (once; large download)"
-        "$VENV/bin/pip" install --quiet --disable-pip-version-check "torch==$TORCH_VERSION" numpy safetensors
+        echo "setup: installing torch==$TORCH_VERSION into $VENV (once; large download, about 4.5 GB installed)"
+        # triton compiles kernels for torch.compile, which nothing here uses; torch imports it lazily.
+        install_one_at_a_time "$VENV" "triton" "torch==$TORCH_VERSION" numpy safetensors
     fi
     export LIBTORCH_USE_PYTORCH=1
     export PATH="$VENV/bin:$PATH"
@@ -64,6 +94,6 @@ if [ ! -x "$CLUSTER_VENV/bin/python" ]; then
 fi
 if ! "$CLUSTER_VENV/bin/python" -c "import ray, pytest, sys; sys.exit(ray.__version__ != '$RAY_VERSION' or pytest.__version__ != '$PYTEST_VERSION')" 2>/dev/null; then
     echo "setup: installing ray==$RAY_VERSION and pytest==$PYTEST_VERSION into $CLUSTER_VENV (once)"
-    "$CLUSTER_VENV/bin/pip" install --quiet --disable-pip-version-check "ray==$RAY_VERSION" "pytest==$PYTEST_VERSION"
+    install_one_at_a_time "$CLUSTER_VENV" "" "ray==$RAY_VERSION" "pytest==$PYTEST_VERSION"
 fi
 export CLUSTER_PYTHON="$CLUSTER_VENV/bin/python"
