@@ -5,6 +5,9 @@
 //!
 //! Defaults: preset `paper`, batch 512, 3 rounds of 10 timed updates after 2 warm-up updates;
 //! the rounds alternate between tch and PyTorch and the best round of each is compared.
+//! PyTorch runs twice a round: with its attention as written, and with the attention factored
+//! as the tch encoder computes it (the same function; the ratio against that form is the
+//! implementation's own share of the speed-up).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -22,6 +25,8 @@ fn main() {
     let batch: i64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(512);
     let updates: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10);
     let rounds: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(3);
+    // As in training runs (the reference subprocess inherits it).
+    learn::device::reproducible_math();
     let device = learn::device::select("auto").expect("device");
     let mut config = CqlConfig::preset(&preset).expect("preset");
     config.batch_size = batch as usize;
@@ -41,10 +46,11 @@ fn main() {
     if reference.is_none() {
         println!("PyTorch reference: CPU only; compare on a CPU run");
     }
-    // Rounds alternate between the two so that both see the same machine load; the best
-    // round of each is the figure least disturbed by other processes.
+    // Rounds alternate between tch and the two reference forms so that all see the same
+    // machine load; the best round of each is the figure least disturbed by other processes.
     // Per CPU-second (process CPU time, all threads) is the figure to read on a shared machine.
-    let (mut best_tch, mut best_py) = (Rates::default(), Rates::default());
+    let mut best_tch = Rates::default();
+    let mut best_py = [Rates::default(); ATTENTION_FORMS.len()];
     for round in 0..rounds {
         sync(device);
         let (start, cpu_start) = (Instant::now(), process_cpu_seconds());
@@ -57,35 +63,45 @@ fn main() {
             cpu: updates as f64 / (process_cpu_seconds() - cpu_start),
         };
         best_tch = best_tch.best(tch);
-        match reference.as_ref().map(|r| r.run(batch, updates)) {
-            Some(Ok(py)) => {
-                best_py = best_py.best(py);
-                println!(
-                    "round {round}: tch {}, PyTorch {}, ratio {:.2} wall, {:.2} CPU",
-                    tch.show(),
-                    py.show(),
-                    tch.wall / py.wall,
-                    tch.cpu / py.cpu
-                );
+        println!("round {round}: tch {}", tch.show());
+        let Some(reference) = &reference else {
+            continue;
+        };
+        for (form, best) in ATTENTION_FORMS.iter().zip(&mut best_py) {
+            match reference.run(batch, updates, form) {
+                Ok(py) => {
+                    *best = best.best(py);
+                    println!(
+                        "round {round}: PyTorch ({form} attention) {}, tch ÷ it {:.2} wall, {:.2} CPU",
+                        py.show(),
+                        tch.wall / py.wall,
+                        tch.cpu / py.cpu
+                    );
+                }
+                Err(e) => println!("round {round}: PyTorch ({form} attention) failed: {e}"),
             }
-            Some(Err(e)) => println!(
-                "round {round}: tch {}; PyTorch reference failed: {e}",
-                tch.show()
-            ),
-            None => println!("round {round}: tch {}", tch.show()),
         }
     }
     println!("tch (best round):     {}", best_tch.show());
-    if best_py.wall > 0.0 {
-        let threads = reference.as_ref().map(|r| r.describe()).unwrap_or_default();
-        println!("PyTorch (best round): {} ({threads})", best_py.show());
-        println!(
-            "ratio tch / PyTorch: {:.2} (wall), {:.2} (per CPU-second)",
-            best_tch.wall / best_py.wall,
-            best_tch.cpu / best_py.cpu
-        );
+    let threads = reference.as_ref().map(|r| r.describe()).unwrap_or_default();
+    for (form, best) in ATTENTION_FORMS.iter().zip(&best_py) {
+        if best.wall > 0.0 {
+            println!(
+                "PyTorch, {form} attention (best round): {} ({threads})",
+                best.show()
+            );
+            println!(
+                "ratio tch / PyTorch ({form}): {:.2} (wall), {:.2} (per CPU-second)",
+                best_tch.wall / best.wall,
+                best_tch.cpu / best.cpu
+            );
+        }
     }
 }
+
+/// The reference's attention forms: as written (every token projected), and factored onto
+/// the query as the tch encoder computes it — the like-for-like comparison.
+const ATTENTION_FORMS: [&str; 2] = ["textbook", "factored"];
 
 /// Updates per wall second and per CPU-second of the process.
 #[derive(Debug, Clone, Copy, Default)]
@@ -146,7 +162,7 @@ impl Reference {
         }
     }
 
-    fn run(&self, batch: i64, updates: usize) -> Result<Rates, String> {
+    fn run(&self, batch: i64, updates: usize, attention: &str) -> Result<Rates, String> {
         let out = Command::new(&self.python)
             .arg(&self.script)
             .args(["bench", "--config"])
@@ -156,6 +172,8 @@ impl Reference {
                 &batch.to_string(),
                 "--updates",
                 &updates.to_string(),
+                "--attention",
+                attention,
             ])
             .env("OMP_NUM_THREADS", tch::get_num_threads().to_string())
             .output()

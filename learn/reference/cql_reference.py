@@ -7,8 +7,10 @@ clip_grad_norm_), so that agreement between the two is evidence, not tautology.
     python cql_reference.py update --state S --batch B --config C --out O
         one update from the weights in S (written by the Rust agent) on batch B
         with the noise in B; writes losses and the updated weights to O.
-    python cql_reference.py bench --config C --batch-size N --updates K
-        prints updates per second of the same update on random data.
+    python cql_reference.py bench --config C --batch-size N --updates K [--attention factored]
+        prints updates per second of the same update on random data; `factored` computes the
+        attention as the Rust encoder does (projections moved to the query side), for a
+        like-for-like speed comparison. `update` always uses the textbook form.
 """
 import argparse
 import json
@@ -46,12 +48,17 @@ class Mlp(nn.Module):
 
 
 class Attention(nn.Module):
+    # "textbook" projects every token; "factored" folds W_k and W_v onto the single query.
+    form = "textbook"
+
     def __init__(self, d, heads):
         super().__init__()
         self.q, self.k, self.v, self.out = (nn.Linear(d, d) for _ in range(4))
         self.heads = heads
 
     def forward(self, query, tokens, mask):
+        if self.form == "factored":
+            return self.forward_factored(query, tokens, mask)
         b, n, d = tokens.shape
         h, dh = self.heads, d // self.heads
         q = self.q(query).view(b, h, 1, dh)
@@ -63,6 +70,20 @@ class Attention(nn.Module):
         attend = valid | ~any_valid[:, None]
         ctx = F.scaled_dot_product_attention(q, k, v, attn_mask=attend[:, None, None, :])
         return self.out(ctx.reshape(b, d)), any_valid
+
+    def forward_factored(self, query, tokens, mask):
+        b, n, d = tokens.shape
+        h, dh = self.heads, d // self.heads
+        q = self.q(query).view(b, h, dh)
+        w_k, w_v = self.k.weight.view(h, dh, d), self.v.weight.view(h, dh, d)
+        logits = torch.einsum("bhe,hed->bhd", q, w_k) @ tokens.transpose(1, 2)
+        logits = (logits + (q * self.k.bias.view(1, h, dh)).sum(-1, keepdim=True)) / dh ** 0.5
+        valid = mask > 0
+        any_valid = valid.any(dim=1)
+        attend = valid | ~any_valid[:, None]
+        weights = torch.softmax(logits.masked_fill(~attend[:, None, :], float("-inf")), -1)
+        ctx = torch.einsum("bhd,hed->bhe", weights @ tokens, w_v).reshape(b, d) + self.v.bias
+        return self.out(ctx), any_valid
 
 
 class Encoder(nn.Module):
@@ -209,6 +230,16 @@ def cmd_bench(args):
     torch.manual_seed(0)
     agent = Agent(cfg)
     batch, uniform, gaussian = random_batch(args.batch_size, cfg["num_sampled_actions"])
+    if args.attention == "factored":
+        # Timing a different function would mean nothing: both forms must give the same encoding.
+        o = {k: batch["obs." + k] for k in OBS_KEYS}
+        with torch.no_grad():
+            textbook = agent.critic.encoder(o)
+            Attention.form = "factored"
+            factored = agent.critic.encoder(o)
+        gap = (textbook - factored).abs().max().item()
+        if gap > 1e-4:
+            sys.exit(f"factored attention differs from the textbook form by {gap}")
     for _ in range(args.warmup):
         agent.update(batch, uniform, gaussian)
     start, cpu_start = time.perf_counter(), time.process_time()
@@ -230,6 +261,7 @@ def main():
     b.add_argument("--batch-size", type=int, default=512)
     b.add_argument("--updates", type=int, default=10)
     b.add_argument("--warmup", type=int, default=2)
+    b.add_argument("--attention", choices=["textbook", "factored"], default="textbook")
     args = p.parse_args()
     {"update": cmd_update, "bench": cmd_bench}[args.cmd](args)
 

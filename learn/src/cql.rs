@@ -219,6 +219,9 @@ impl Cql {
         }
 
         // The actor is judged by the freshly updated Q heads on the same (detached) encoding.
+        // Its loss needs gradients through the heads' inputs only: with the critic frozen while
+        // this graph is built, backward skips the heads' weight gradients.
+        self.critic_vs.freeze();
         let (q_policy, bc_mse, actor_loss) = tch::autocast(amp, || {
             let (p1, p2) = self.critic.q(&enc.detach(), &policy);
             let q_policy = p1.minimum(&p2).mean(Kind::Float);
@@ -230,6 +233,7 @@ impl Cql {
             };
             (q_policy, bc_mse, actor_loss)
         });
+        self.critic_vs.unfreeze();
         self.actor_opt.zero_grad();
         self.scaler.scale_loss(&actor_loss).backward();
         let actor_grad = self.actor_opt.gradient();
@@ -238,7 +242,6 @@ impl Cql {
         if !actor_overflow {
             self.actor_opt.step_with(&actor_grad);
         }
-        self.critic_opt.zero_grad();
         self.scaler.update(critic_overflow || actor_overflow);
 
         self.polyak();

@@ -28,3 +28,14 @@ pub fn describe(device: Device) -> String {
         _ => format!("cpu ({threads} threads)"),
     }
 }
+
+/// MKL's conditional numerical reproducibility: with the default code branch, strict mode
+/// makes a matrix product's rows independent of the memory alignment and neighbours of the
+/// batch they are computed in, so an episode evaluated in a part on another machine equals
+/// the same episode of a one-process run (a few per cent slower products). A user's own
+/// `MKL_CBWR` wins. Call before libtorch makes its first product (binaries call it first).
+pub fn reproducible_math() {
+    if std::env::var_os("MKL_CBWR").is_none() {
+        std::env::set_var("MKL_CBWR", "AUTO,STRICT");
+    }
+}

@@ -30,39 +30,45 @@ impl CrossAttention {
     }
 
     /// `query` [B, D], `tokens` [B, N, D], `mask` [B, N] (1 = valid) → [B, D].
+    ///
+    /// With one query per row, the key and value projections move to the query side, so no
+    /// token is projected: for head h, q_h·(W_k,h x_j + b_k,h) = (W_k,hᵀ q_h)·x_j + q_h·b_k,h,
+    /// whose last term is the same for every key and cancels in the softmax; and
+    /// Σ_j a_hj (W_v,h x_j + b_v,h) = W_v,h (Σ_j a_hj x_j) + b_v,h because the weights sum to one.
+    /// The same function as projecting every token (the tests check it against that form),
+    /// with ~5× fewer multiply-adds at D = 64 and 80 tokens.
     pub fn forward(&self, query: &Tensor, tokens: &Tensor, mask: &Tensor) -> Tensor {
         let size = tokens.size();
         let (b, n, d) = (size[0], size[1], size[2]);
         let dh = d / self.heads;
-        let q = self.q.forward(query).view([b, self.heads, 1, dh]);
-        let k = self
-            .k
-            .forward(tokens)
-            .view([b, n, self.heads, dh])
-            .transpose(1, 2);
-        let v = self
-            .v
-            .forward(tokens)
-            .view([b, n, self.heads, dh])
-            .transpose(1, 2);
+        let q = self.q.forward(query).view([b, self.heads, dh]);
+        let w_k = self.k.weight.view([self.heads, dh, d]);
+        let w_v = self.v.weight.view([self.heads, dh, d]);
+        let q_tokens = Tensor::einsum("bhe,hed->bhd", &[&q, &w_k], None::<&[i64]>);
+        // The key-bias term changes no softmax weight, but keeping it gives b_k its (zero in exact
+        // arithmetic) gradient as in the textbook form, so every parameter has a gradient.
+        let key_bias = (&q * self.k.bias.view([1, self.heads, dh])).sum_dim_intlist(
+            [-1i64].as_slice(),
+            true,
+            None::<Kind>,
+        );
+        let logits =
+            (q_tokens.bmm(&tokens.transpose(1, 2)) + key_bias) * (1.0 / (dh as f64).sqrt());
         // A row with no valid key would make the softmax NaN: such a row attends to every
         // key instead, and the encoder zeroes its output afterwards.
         let valid = mask.gt(0.0);
         let any_valid = valid.any_dim(1, true);
-        let attend = valid
+        let ignored = valid
             .logical_or(&any_valid.logical_not())
-            .view([b, 1, 1, n]);
-        let ctx = Tensor::scaled_dot_product_attention(
-            &q,
-            &k,
-            &v,
-            Some(&attend),
-            0.0,
-            false,
-            None,
-            false,
-        )
-        .reshape([b, d]);
+            .logical_not()
+            .view([b, 1, n]);
+        let weights = logits
+            .masked_fill(&ignored, f64::NEG_INFINITY)
+            .softmax(-1, None::<Kind>);
+        let summaries = weights.to_kind(tokens.kind()).bmm(tokens);
+        let ctx = Tensor::einsum("bhd,hed->bhe", &[&summaries, &w_v], None::<&[i64]>)
+            .reshape([b, d])
+            + &self.v.bias;
         self.out.forward(&ctx)
     }
 }

@@ -18,19 +18,8 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Parser;
 
-/// MKL's conditional numerical reproducibility: with the default code branch, strict mode
-/// makes a matrix product's rows independent of the memory alignment and neighbours of the
-/// batch they are computed in, so an episode evaluated in a part on another machine equals
-/// the same episode of a one-process run (a few per cent slower products). A user's own
-/// `MKL_CBWR` wins. Set before libtorch makes its first product.
-fn reproducible_math() {
-    if std::env::var_os("MKL_CBWR").is_none() {
-        std::env::set_var("MKL_CBWR", "AUTO,STRICT");
-    }
-}
-
 fn main() -> ExitCode {
-    reproducible_math();
+    learn::device::reproducible_math();
     let cli = cli::Cli::parse();
     progress::install_interrupt_handler();
     match run(cli) {
