@@ -199,7 +199,8 @@ pub fn evaluate_with(
             .collect();
         let live: Vec<usize> = (0..chunk.len()).filter(|&i| prepared[i].is_ok()).collect();
         let ready: Vec<&Prepared> = prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
-        let (episodes, failures) = roll(&ready, &mut driver, &rollout_cfg, backend)?;
+        let (episodes, failures) =
+            roll(&ready, &mut driver, &rollout_cfg, cfg.batch_size, backend)?;
         // Per episode of the chunk: (records, kept rollout).
         let scored: Vec<(Vec<EpisodeRecord>, Option<Rollout>)> = (0..chunk.len())
             .into_par_iter()
@@ -281,11 +282,13 @@ pub fn evaluate_with(
 }
 
 /// Rolls out the prepared episodes with `driver` on `backend`: the episodes and, per
-/// episode, the policy failure (if any).
+/// episode, the policy failure (if any). A learned policy is called on `policy_rows`
+/// observations at least ([`ObservationAdapter`]).
 pub(crate) fn roll(
     ready: &[&Prepared],
     driver: &mut SdcDriver,
     rollout_cfg: &RolloutConfig,
+    policy_rows: usize,
     backend: &mut dyn StepBackend,
 ) -> Result<(Vec<Episode>, Vec<Option<Failure>>)> {
     if ready.is_empty() {
@@ -295,7 +298,7 @@ pub(crate) fn roll(
     match driver {
         SdcDriver::Policy(p) => {
             let ctxs = ready.iter().filter_map(|p| p.ctx.clone()).collect();
-            let mut adapter = ObservationAdapter::new(&mut **p, ctxs);
+            let mut adapter = ObservationAdapter::new(&mut **p, ctxs, policy_rows);
             let eps = backend
                 .rollout_batch(&scenes, &mut adapter, rollout_cfg)
                 .map_err(|e| backend_err(&*backend, e))?;

@@ -305,9 +305,10 @@ fn timed(
     ready: &[&Prepared],
     driver: &mut SdcDriver,
     cfg: &RolloutConfig,
+    policy_rows: usize,
 ) -> Result<(Vec<Episode>, Timing)> {
     let start = Instant::now();
-    let (episodes, _) = roll(ready, driver, cfg, backend)?;
+    let (episodes, _) = roll(ready, driver, cfg, policy_rows, backend)?;
     let wall = start.elapsed().as_secs_f64();
     let compile = backend.compile_seconds();
     let seconds = (wall - compile).max(0.0);
@@ -379,15 +380,15 @@ pub fn run_parity(
             metrics: MetricSet::NONE,
             ..with_metrics
         };
-        let (ea, ta) = timed(a, &ready, &mut driver, &with_metrics)?;
-        let (eb, tb) = timed(b, &ready, &mut driver, &with_metrics)?;
+        let (ea, ta) = timed(a, &ready, &mut driver, &with_metrics, cfg.batch_size)?;
+        let (eb, tb) = timed(b, &ready, &mut driver, &with_metrics, cfg.batch_size)?;
         steps.extend(compare_episodes(&ea, &eb)?);
         episodes += ea.len();
         add_timing(0, ta);
         add_timing(1, tb);
-        let (_, ta) = timed(a, &ready, &mut driver, &stepping_only)?;
+        let (_, ta) = timed(a, &ready, &mut driver, &stepping_only, cfg.batch_size)?;
         add_timing(2, ta);
-        let (_, tb) = timed(b, &ready, &mut driver, &stepping_only)?;
+        let (_, tb) = timed(b, &ready, &mut driver, &stepping_only, cfg.batch_size)?;
         add_timing(3, tb);
         total_steps += ready.len() * EPISODE_STEPS;
     }

@@ -71,20 +71,33 @@ pub struct Failure {
 /// policy rejects is marked failed with the reason and step; from then on its SDC takes
 /// the zero action (constant velocity) so the batch can go on, and it is never counted
 /// as a success.
+///
+/// Every policy call gets at least `rows` observations: fewer live episodes are padded
+/// with copies of the first one, whose actions are dropped. A row's action then does not
+/// depend on how many other episodes share its call, so episodes evaluated in parts on
+/// other machines equal those of one run (matrix kernels may sum in another order for
+/// another row count).
 pub struct ObservationAdapter<'a> {
     policy: &'a mut dyn ObservationPolicy,
     contexts: Vec<Arc<SceneContext>>,
+    rows: usize,
     /// One slot per episode of the batch, in the order of the states passed to `act`.
     pub failures: Vec<Option<Failure>>,
 }
 
 impl<'a> ObservationAdapter<'a> {
-    /// An adapter for a batch whose episode `i` is featurized with `contexts[i]`.
-    pub fn new(policy: &'a mut dyn ObservationPolicy, contexts: Vec<Arc<SceneContext>>) -> Self {
+    /// An adapter for a batch whose episode `i` is featurized with `contexts[i]`, calling
+    /// the policy on `rows` observations at least (the evaluation's batch size).
+    pub fn new(
+        policy: &'a mut dyn ObservationPolicy,
+        contexts: Vec<Arc<SceneContext>>,
+        rows: usize,
+    ) -> Self {
         let n = contexts.len();
         Self {
             policy,
             contexts,
+            rows,
             failures: vec![None; n],
         }
     }
@@ -137,6 +150,10 @@ impl BatchPolicy for ObservationAdapter<'_> {
         }
         if obs.is_empty() {
             return actions;
+        }
+        if obs.len() < self.rows {
+            let first = obs[0].clone();
+            obs.resize(self.rows, first);
         }
         let out = match self.policy.act(&obs) {
             Ok(out) if out.len() == obs.len() => Ok(out),

@@ -7,10 +7,11 @@ use common::*;
 use eval::{evaluate, EvalConfig, Metric, ObservationPolicy, PolicyError, SdcDriver};
 use features::Observation;
 
-/// Returns `action` for every observation and records the batch sizes it saw.
+/// Returns `action` for every observation and records, per call, how many observations it
+/// got and how many of them were distinct (padding rows repeat the first observation).
 struct Fixed {
     action: [f32; 2],
-    calls: Vec<usize>,
+    calls: Vec<(usize, usize)>,
     /// (call index, observation index) that gets a NaN action.
     nan_at: Option<(usize, usize)>,
     fail_all: bool,
@@ -30,7 +31,10 @@ impl Fixed {
 impl ObservationPolicy for Fixed {
     fn act(&mut self, obs: &[Observation]) -> Result<Vec<[f32; 2]>, PolicyError> {
         let call = self.calls.len();
-        self.calls.push(obs.len());
+        let distinct = (0..obs.len())
+            .filter(|&i| (0..i).all(|j| obs[j] != obs[i]))
+            .count();
+        self.calls.push((obs.len(), distinct));
         if self.fail_all {
             return Err("out of GPU memory".into());
         }
@@ -64,8 +68,8 @@ fn zero_action_policy_matches_constant_velocity_and_is_batched() {
     let cfg = EvalConfig::default();
     let ours = evaluate(&s, SdcDriver::Policy(&mut p), &cfg).unwrap();
     let cv = evaluate(&s, SdcDriver::ConstantVelocity, &cfg).unwrap();
-    // One call per step, each serving all three episodes.
-    assert_eq!(p.calls, vec![3; 80]);
+    // One call per step, each serving all three episodes, padded to the batch size.
+    assert_eq!(p.calls, vec![(64, 3); 80]);
     assert_eq!(ours.records.len(), 6);
     for (a, b) in ours.records.iter().zip(&cv.records) {
         assert_eq!(a.values, b.values, "{}", a.scenario_id);
@@ -73,14 +77,15 @@ fn zero_action_policy_matches_constant_velocity_and_is_batched() {
         assert_eq!(b.agent, "Constant velocity");
         assert!(a.failure.is_none());
     }
-    // Batches of 2: calls of 2 then 1 observations.
+    // Batches of 2: calls of 2 episodes, then of 1 episode padded to 2 rows.
     let mut p = Fixed::new([0.0, 0.0]);
     let cfg2 = EvalConfig {
         batch_size: 2,
         ..EvalConfig::default()
     };
     let again = evaluate(&s, SdcDriver::Policy(&mut p), &cfg2).unwrap();
-    assert_eq!(p.calls.len(), 160);
+    let expected: Vec<(usize, usize)> = [vec![(2, 2); 80], vec![(2, 1); 80]].concat();
+    assert_eq!(p.calls, expected);
     assert_eq!(again.records, ours.records);
 }
 
@@ -104,9 +109,19 @@ fn a_nan_action_fails_only_its_episode() {
             assert!(r.failure.is_none());
         }
     }
-    // After the failure, b's policy is no longer consulted: 2 observations per call.
-    assert_eq!(p.calls[20], 3);
-    assert_eq!(p.calls[21], 2);
+    // After the failure, b's policy is no longer consulted: 2 episodes per call.
+    assert_eq!(p.calls[20], (64, 3));
+    assert_eq!(p.calls[21], (64, 2));
+}
+
+#[test]
+fn a_padding_row_fails_no_episode() {
+    let s = scenes();
+    let mut p = Fixed::new([0.5, 0.0]);
+    // Rows 3.. of a call are padding: their actions are dropped, NaN or not.
+    p.nan_at = Some((20, 10));
+    let out = evaluate(&s, SdcDriver::Policy(&mut p), &EvalConfig::default()).unwrap();
+    assert_eq!(out.failures(), 0);
 }
 
 #[test]
@@ -123,7 +138,7 @@ fn a_policy_error_fails_every_episode_of_the_batch() {
         assert!(f.reason.contains("out of GPU memory"), "{}", f.reason);
     }
     // Called once, then never again.
-    assert_eq!(p.calls, vec![3]);
+    assert_eq!(p.calls, vec![(64, 3)]);
 }
 
 #[test]

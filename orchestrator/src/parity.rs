@@ -38,7 +38,7 @@ pub fn run(args: &ParityArgs) -> anyhow::Result<ExitCode> {
             let device = learn::device::select(&args.device)?;
             let agent = learn::train::load_agent(std::path::Path::new(dir), device)
                 .with_context(|| format!("loading {dir}"))?;
-            policy = CqlPolicy::new(agent, name, args.batch_size);
+            policy = CqlPolicy::new(agent, name);
             (SdcDriver::Policy(&mut policy), name.to_string())
         }
         None => {

@@ -2,7 +2,7 @@
 //! the merge of the parts' records into the stage folder `run-suite` evaluates into.
 //!
 //! A part's episodes equal those of one run because an episode depends only on its own
-//! scenario (the policy always infers on the same number of rows, see `CqlPolicy::rows`)
+//! scenario (the policy always infers on the same number of rows, see eval's `ObservationAdapter`)
 //! and records are kept in one order: drivers in table order, then scenario id.
 
 use std::path::{Path, PathBuf};

@@ -186,7 +186,7 @@ pub fn run_agent(
 ) -> anyhow::Result<Vec<EpisodeRecord>> {
     let agent = learn::train::load_agent(run_dir, device)
         .with_context(|| format!("loading {}", run_dir.display()))?;
-    let mut policy = CqlPolicy::new(agent, agent_name, cfg.batch_size);
+    let mut policy = CqlPolicy::new(agent, agent_name);
     run_driver(out, scenarios, SdcDriver::Policy(&mut policy), cfg, backend)
 }
 
