@@ -111,6 +111,7 @@ train:
     bc: true
     bc_lambda_start: 0.01
     bc_ramp_steps: 1000
+    mixed_precision: true
   log_every: 25
   validate_every: 250
   checkpoint_every: 250
