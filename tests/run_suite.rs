@@ -97,6 +97,13 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
     ] {
         assert!(res_a.join(f).exists(), "{f} written");
     }
+    // The report names the commit the binary was built from (orchestrator/build.rs).
+    let report = std::fs::read_to_string(res_a.join("report.md")).unwrap();
+    let revision = env!("ORCHESTRATOR_GIT_REVISION");
+    assert!(
+        report.contains(&format!("built from git revision {revision};")),
+        "report header names revision {revision}"
+    );
 
     // Kill a second run in the middle of training, then run it again.
     let (work_b, res_b) = (tmp.path().join("b/runs"), tmp.path().join("b/results"));

@@ -32,14 +32,9 @@ pub struct SuitePaths {
     pub python: Option<PathBuf>,
 }
 
-fn git_revision() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "--short", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
+/// The commit this binary was built from (`build.rs`), not the checkout it runs in.
+fn git_revision() -> &'static str {
+    env!("ORCHESTRATOR_GIT_REVISION")
 }
 
 /// The stages every command shares: data, index and split, store.
@@ -167,7 +162,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         .map(|(name, _, dir)| (name.to_string(), dir.join("curves_loss.png")))
         .collect();
     let header = format!(
-        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}; backend: {}\n- device: {}; git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
+        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}; backend: {}\n- device: {}; built from git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
         cfg.name,
         cfg.name,
         cfg.seed,
