@@ -166,6 +166,7 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
     }
     write_records(&root.join(RECORDS), &merged)?;
     mark_done(&root, &key, &cfg.eval)?;
+    super::sweep_staging(&parts)?;
     println!(
         "evaluate: {count} parts, {} records in {}",
         merged.len(),

@@ -86,5 +86,6 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
     }
     println!("featurize: merged {report:?} into {}", dir.display());
     mark_done(&dir, &key, &cfg)?;
+    super::sweep_staging(&ctx.parts_dir(&dir))?;
     Ok(())
 }

@@ -18,6 +18,7 @@ mod train;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context as _;
 use clap::{Args, Subcommand};
 use womd::Partition;
 
@@ -162,6 +163,44 @@ impl Context {
     }
 }
 
+/// Whether `name` is a part's private staging name, `<name>.tmp-<pid>`.
+fn is_staging_name(name: &str) -> bool {
+    name.rsplit_once(".tmp-")
+        .is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Removes what killed part attempts left under `parts` (`<name>.tmp-<pid>` files and
+/// folders); returns how many. Called once a merge has succeeded: every part is complete
+/// then, so only an attempt still running after its part was finished by another could
+/// lose its staging copy, and it would have been discarded anyway.
+pub fn sweep_staging(parts: &std::path::Path) -> anyhow::Result<usize> {
+    let mut removed = 0;
+    let Ok(entries) = std::fs::read_dir(parts) else {
+        return Ok(0);
+    };
+    for entry in entries {
+        let entry = entry?;
+        if !is_staging_name(&entry.file_name().to_string_lossy()) {
+            continue;
+        }
+        let path = entry.path();
+        if entry.file_type()?.is_dir() {
+            std::fs::remove_dir_all(&path)
+        } else {
+            std::fs::remove_file(&path)
+        }
+        .with_context(|| format!("removing the leftover {}", path.display()))?;
+        removed += 1;
+    }
+    if removed > 0 {
+        println!(
+            "removed {removed} leftover staging copies of killed attempts in {}",
+            parts.display()
+        );
+    }
+    Ok(removed)
+}
+
 pub fn shard(cmd: &ShardCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         ShardCommand::Synth(a) => synth::part(&Context::new(&a.suite)?, a.shard),
@@ -195,4 +234,39 @@ pub fn merge(cmd: &MergeCommand) -> anyhow::Result<ExitCode> {
         }
     }?;
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_staging_names_are_swept() {
+        let dir = tempfile::tempdir().unwrap();
+        let keep = [
+            "part-00000-of-00002",
+            "part-00001-of-00002.json",
+            "a.tmp-",
+            "a.tmp-12x",
+        ];
+        let sweep = [
+            "part-00000-of-00002.tmp-4242",
+            "part-00001-of-00002.json.tmp-7",
+        ];
+        for name in keep.iter().chain(&sweep) {
+            std::fs::write(dir.path().join(name), b"x").unwrap();
+        }
+        std::fs::create_dir(dir.path().join("store-part.tmp-99")).unwrap();
+        std::fs::write(dir.path().join("store-part.tmp-99/inner"), b"x").unwrap();
+        assert_eq!(sweep_staging(dir.path()).unwrap(), 3);
+        let mut left: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        let mut want: Vec<String> = keep.iter().map(|s| s.to_string()).collect();
+        want.sort();
+        assert_eq!(left, want);
+        assert_eq!(sweep_staging(&dir.path().join("absent")).unwrap(), 0);
+    }
 }

@@ -171,5 +171,6 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
         },
     )?;
     println!("scores in {}", scores.dir.display());
+    super::sweep_staging(&ctx.parts_dir(&dir))?;
     Ok(())
 }

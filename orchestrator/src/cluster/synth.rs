@@ -35,5 +35,6 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
     write_corpus_report(&summary, &dir)?;
     println!("{}", synth::report(&summary));
     mark_done(&dir, &key, cfg)?;
+    super::sweep_staging(&parts)?;
     Ok(())
 }
