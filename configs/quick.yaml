@@ -1,4 +1,4 @@
-# quick: a meaningful comparison on a CPU in about an hour (3 seeds, small networks).
+# quick: a meaningful comparison on a CPU in about 40 minutes (3 seeds, small networks).
 name: quick
 seed: 0
 seeds: 3
