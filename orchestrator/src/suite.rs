@@ -14,7 +14,7 @@ use crate::stages::evaluate::{
     RECORDS,
 };
 use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
-use crate::stages::score::{score_stage, Scores};
+use crate::stages::score::{score_stage, ScoreInputs, Scores};
 use crate::stages::train::train_all;
 use crate::stages::{is_done, mark_done};
 
@@ -82,18 +82,16 @@ pub fn score_only(
     let device = learn::device::select(&cfg.train.device)?;
     let p = prepare(cfg, paths)?;
     let store_key = store_key(&p.store_dir);
-    score_stage(
+    let inputs = ScoreInputs::for_suite(
+        cfg,
         &paths.work,
         &store_key,
         &p.ds,
         &p.index,
-        &cfg.scoring,
-        &cfg.scouts,
-        cfg.seed,
         p.events_csv.as_deref(),
         device,
-        kinds,
-    )
+    );
+    score_stage(&inputs, kinds)
 }
 
 pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
@@ -110,18 +108,16 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     } = prepare(cfg, paths)?;
 
     let store_key = store_key(&store_dir);
-    let scores = score_stage(
+    let inputs = ScoreInputs::for_suite(
+        cfg,
         work,
         &store_key,
         &ds,
         &index,
-        &cfg.scoring,
-        &cfg.scouts,
-        cfg.seed,
         events_csv.as_deref(),
         device,
-        &[scoring::ScoreKind::Hybrid],
-    )?;
+    );
+    let scores = score_stage(&inputs, &[scoring::ScoreKind::Hybrid])?;
 
     let seeds: Vec<u64> = (0..cfg.seeds as u64).map(|k| cfg.seed + k).collect();
     let runs = train_all(

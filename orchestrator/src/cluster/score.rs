@@ -151,17 +151,15 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
         .transpose()
         .context("the heuristic scores of the parts do not cover the store once")?;
     let device = learn::device::select(&cfg.train.device)?;
-    let inputs = ScoreInputs {
-        root: &ctx.work,
-        store_key: &store_key,
-        ds: &ds,
-        index: &index,
-        cfg: &cfg.scoring,
-        scouts: &cfg.scouts,
-        seed: cfg.seed,
-        events_csv: events.as_deref(),
+    let inputs = ScoreInputs::for_suite(
+        cfg,
+        &ctx.work,
+        &store_key,
+        &ds,
+        &index,
+        events.as_deref(),
         device,
-    };
+    );
     let scores = score_stage_with(
         &inputs,
         &[ScoreKind::Hybrid],

@@ -6,7 +6,7 @@ use super::index::load_index;
 use super::Context;
 use crate::progress;
 use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
-use crate::stages::score::{score_stage, Scores};
+use crate::stages::score::{score_stage, ScoreInputs, Scores};
 use crate::stages::train::{train_agent, AGENTS};
 
 /// The finished store and the scores of the suite (scoring runs here if it has not yet).
@@ -17,19 +17,16 @@ pub(super) fn store_and_scores(
     let (index, events) = load_index(ctx)?;
     let (store_dir, ds) = featurize_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
     let store_key = store_key(&store_dir);
-    let cfg = &ctx.cfg;
-    let scores = score_stage(
+    let inputs = ScoreInputs::for_suite(
+        &ctx.cfg,
         &ctx.work,
         &store_key,
         &ds,
         &index,
-        &cfg.scoring,
-        &cfg.scouts,
-        cfg.seed,
         events.as_deref(),
         device,
-        &[scoring::ScoreKind::Hybrid],
-    )?;
+    );
+    let scores = score_stage(&inputs, &[scoring::ScoreKind::Hybrid])?;
     let validation = validation_rows(&index, &ds);
     Ok((ds, store_key, scores, validation))
 }

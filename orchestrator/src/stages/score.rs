@@ -137,31 +137,8 @@ pub fn scores_dir(
 }
 
 /// Computes the asked score families (skipped when already there) and writes the score report.
-#[allow(clippy::too_many_arguments)]
-pub fn score_stage(
-    root: &Path,
-    store_key: &str,
-    ds: &Dataset,
-    index: &Index,
-    cfg: &ScoringConfig,
-    scouts: &learn::ScoutConfig,
-    seed: u64,
-    events_csv: Option<&Path>,
-    device: tch::Device,
-    kinds: &[ScoreKind],
-) -> anyhow::Result<Scores> {
-    let inputs = ScoreInputs {
-        root,
-        store_key,
-        ds,
-        index,
-        cfg,
-        scouts,
-        seed,
-        events_csv,
-        device,
-    };
-    score_stage_with(&inputs, kinds, Precomputed::default())
+pub fn score_stage(inputs: &ScoreInputs, kinds: &[ScoreKind]) -> anyhow::Result<Scores> {
+    score_stage_with(inputs, kinds, Precomputed::default())
 }
 
 /// What scoring reads.
@@ -175,6 +152,32 @@ pub struct ScoreInputs<'a> {
     pub seed: u64,
     pub events_csv: Option<&'a Path>,
     pub device: tch::Device,
+}
+
+impl<'a> ScoreInputs<'a> {
+    /// The scoring inputs of a suite: its scoring and scout configs and seed, over the store
+    /// `ds` (key `store_key`) of the split `index`, writing under `root`.
+    pub fn for_suite(
+        cfg: &'a crate::config::SuiteConfig,
+        root: &'a Path,
+        store_key: &'a str,
+        ds: &'a Dataset,
+        index: &'a Index,
+        events_csv: Option<&'a Path>,
+        device: tch::Device,
+    ) -> Self {
+        Self {
+            root,
+            store_key,
+            ds,
+            index,
+            cfg: &cfg.scoring,
+            scouts: &cfg.scouts,
+            seed: cfg.seed,
+            events_csv,
+            device,
+        }
+    }
 }
 
 /// [`score_stage`] with some families' inputs already computed.
