@@ -73,6 +73,11 @@ pub struct SuiteConfig {
 }
 
 impl SuiteConfig {
+    /// The training seeds of every agent: `seeds` of them counting up from `seed`.
+    pub fn seed_list(&self) -> Vec<u64> {
+        (0..self.seeds as u64).map(|k| self.seed + k).collect()
+    }
+
     pub fn validate(&self) -> anyhow::Result<()> {
         if self.seeds == 0 {
             bail!("config: seeds must be at least 1");

@@ -119,7 +119,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     );
     let scores = score_stage(&inputs, &[scoring::ScoreKind::Hybrid])?;
 
-    let seeds: Vec<u64> = (0..cfg.seeds as u64).map(|k| cfg.seed + k).collect();
+    let seeds = cfg.seed_list();
     let runs = train_all(
         work,
         &store_key,

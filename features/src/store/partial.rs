@@ -20,7 +20,7 @@ use super::manifest::{
     read_json, write_atomic, write_json_atomic, Manifest, ScenarioMeta, ShardEntry, ShardMeta,
     MANIFEST_FILE,
 };
-use super::record::{FLAG_TRANSITION, RECORD_BYTES};
+use super::record::{RecordRef, RECORD_BYTES};
 use super::stats::StatSums;
 use super::writer::{build_store, shard_file_names, Progress, ScenarioSource, StoreConfig};
 use crate::error::{io_err, FeaturesError, Result};
@@ -301,8 +301,7 @@ fn write_unit(
             // Word 0 is the scenario's index within its shard: renumber it.
             records.extend_from_slice(&(local as u32).to_le_bytes());
             records.extend_from_slice(&rec[4..]);
-            let flags = u32::from_le_bytes([rec[8], rec[9], rec[10], rec[11]]);
-            num_transitions += (flags & FLAG_TRANSITION) as u64;
+            num_transitions += RecordRef::new(rec).has_transition() as u64;
         }
         meta.scenarios.push(ScenarioMeta {
             first_record,

@@ -31,7 +31,7 @@ fn runs_and_stage(
 ) -> anyhow::Result<(Vec<TrainedRun>, String, PathBuf)> {
     let (ds, store_key, scores, validation) = store_and_scores(ctx, device)?;
     let cfg = &ctx.cfg;
-    let seeds: Vec<u64> = (0..cfg.seeds as u64).map(|k| cfg.seed + k).collect();
+    let seeds = cfg.seed_list();
     let runs = train_all(
         &ctx.work,
         &store_key,
@@ -47,7 +47,7 @@ fn runs_and_stage(
 }
 
 fn part_dir(parts: &Path, part: Partition) -> PathBuf {
-    parts.join(format!("part-{:05}-of-{:05}", part.index, part.count))
+    parts.join(part.stem())
 }
 
 pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {

@@ -138,6 +138,7 @@ impl Context {
         if let Some(n) = seeds {
             ctx.cfg.seeds = n;
         }
+        ctx.cfg.validate()?;
         Ok(ctx)
     }
 
@@ -210,7 +211,7 @@ pub fn shard(cmd: &ShardCommand) -> anyhow::Result<ExitCode> {
         ShardCommand::Evaluate(a) => {
             evaluate::part(&Context::with_seeds(&a.suite, a.seeds)?, a.shard)
         }
-        ShardCommand::Plan(a) => train::plan(&Context::new(&a.suite)?, a.seeds),
+        ShardCommand::Plan(a) => train::plan(&Context::with_seeds(&a.suite, a.seeds)?),
         ShardCommand::Index(a) => index::load_index(&Context::new(&a.suite)?).map(|(i, _)| {
             println!(
                 "index: {} scenarios ({} train, {} validation, {} evaluation)",

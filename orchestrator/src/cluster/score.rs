@@ -17,6 +17,7 @@ use womd::Partition;
 use super::index::load_index;
 use super::Context;
 use crate::stages::featurize::{featurize_stage, store_key};
+use crate::stages::is_done;
 use crate::stages::score::{heuristic_of, score_stage_with, scores_dir, Precomputed, ScoreInputs};
 
 const HISTOGRAM_FILE: &str = "rarity_histogram.json";
@@ -36,6 +37,8 @@ struct Inputs {
     events: Option<PathBuf>,
     ds: features::store::Dataset,
     store_key: String,
+    /// The stage folder and its key.
+    key: String,
     dir: PathBuf,
 }
 
@@ -44,7 +47,7 @@ fn inputs(ctx: &Context) -> anyhow::Result<Inputs> {
     let (store_dir, ds) = featurize_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
     let store_key = store_key(&store_dir);
     let cfg = &ctx.cfg;
-    let (_, dir) = scores_dir(
+    let (key, dir) = scores_dir(
         &ctx.work,
         &store_key,
         &cfg.scoring,
@@ -57,6 +60,7 @@ fn inputs(ctx: &Context) -> anyhow::Result<Inputs> {
         events,
         ds,
         store_key,
+        key,
         dir,
     })
 }
@@ -88,9 +92,11 @@ pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
     if out.exists() && !out.join(DONE_FILE).is_file() {
         std::fs::remove_dir_all(&out)?;
     }
-    if std::fs::rename(&tmp, &out).is_err() && out.join(DONE_FILE).is_file() {
+    match std::fs::rename(&tmp, &out) {
+        Ok(()) => {}
         // Another run of this part finished first, with the same bytes.
-        std::fs::remove_dir_all(&tmp)?;
+        Err(_) if out.join(DONE_FILE).is_file() => std::fs::remove_dir_all(&tmp)?,
+        Err(e) => return Err(e).with_context(|| format!("renaming into {}", out.display())),
     }
     println!(
         "score part {part}: {} scenarios in {}",
@@ -106,8 +112,13 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
         events,
         ds,
         store_key,
+        key,
         dir,
     } = inputs(ctx)?;
+    if is_done(&dir, &key) {
+        println!("score: {} is finished", dir.display());
+        return Ok(());
+    }
     let cfg = &ctx.cfg;
     let keys = TransitionKeys::from_dataset(&ds)?;
     let mut heuristic: Option<ScoreSet> = None;

@@ -59,14 +59,13 @@ pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub fn plan(ctx: &Context, seeds: Option<usize>) -> anyhow::Result<()> {
-    let n = seeds.unwrap_or(ctx.cfg.seeds);
+pub fn plan(ctx: &Context) -> anyhow::Result<()> {
     let plan = serde_json::json!({
         "name": ctx.cfg.name,
         "work_dir": ctx.work,
         "synth": ctx.data.is_none(),
         "agents": AGENTS.map(|a| a.name),
-        "seeds": (0..n as u64).map(|k| ctx.cfg.seed + k).collect::<Vec<_>>(),
+        "seeds": ctx.cfg.seed_list(),
         "device": ctx.cfg.train.device,
     });
     println!("{}", serde_json::to_string_pretty(&plan)?);
