@@ -15,7 +15,7 @@ use womd::{ReadOptions, Scenario};
 struct Zero;
 
 impl ObservationPolicy for Zero {
-    fn act(&mut self, obs: &[Observation]) -> Result<Vec<[f32; 2]>, PolicyError> {
+    fn act(&mut self, obs: &[&Observation]) -> Result<Vec<[f32; 2]>, PolicyError> {
         Ok(vec![[0.0, 0.0]; obs.len()])
     }
     fn name(&self) -> &str {

@@ -312,7 +312,6 @@ fn timed(
     let wall = start.elapsed().as_secs_f64();
     let compile = backend.compile_seconds();
     let seconds = (wall - compile).max(0.0);
-    let steps = (ready.len() * cfg.num_steps) as f64;
     let timing = Timing {
         backend: backend.name().to_string(),
         metrics: if cfg.metrics == MetricSet::NONE {
@@ -323,7 +322,8 @@ fn timed(
         .to_string(),
         seconds,
         compile_seconds: compile,
-        scenario_steps_per_s: if seconds > 0.0 { steps / seconds } else { 0.0 },
+        // Set once the steps of every batch are summed (run_parity).
+        scenario_steps_per_s: 0.0,
     };
     Ok((episodes, timing))
 }

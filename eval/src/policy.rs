@@ -15,9 +15,10 @@ pub type PolicyError = Box<dyn std::error::Error + Send + Sync>;
 
 /// A policy for the SDC acting on ego-frame observations, batched across episodes.
 pub trait ObservationPolicy {
-    /// One `[acceleration m/s², curvature 1/m]` action per observation, in order. The
+    /// One `[acceleration m/s², curvature 1/m]` action per observation, in order (rows may
+    /// repeat: the evaluation pads every call to its batch size). The
     /// simulator clips actions to the action box; a non-finite action fails its episode.
-    fn act(&mut self, obs: &[Observation]) -> std::result::Result<Vec<[f32; 2]>, PolicyError>;
+    fn act(&mut self, obs: &[&Observation]) -> std::result::Result<Vec<[f32; 2]>, PolicyError>;
 
     /// The agent name written in the results (e.g. `CQL-H`).
     fn name(&self) -> &str;
@@ -151,16 +152,14 @@ impl BatchPolicy for ObservationAdapter<'_> {
         if obs.is_empty() {
             return actions;
         }
-        if obs.len() < self.rows {
-            let first = obs[0].clone();
-            obs.resize(self.rows, first);
-        }
-        let out = match self.policy.act(&obs) {
-            Ok(out) if out.len() == obs.len() => Ok(out),
+        let mut rows: Vec<&Observation> = obs.iter().collect();
+        rows.resize(self.rows.max(obs.len()), &obs[0]);
+        let out = match self.policy.act(&rows) {
+            Ok(out) if out.len() == rows.len() => Ok(out),
             Ok(out) => Err(format!(
                 "policy returned {} actions for {} observations",
                 out.len(),
-                obs.len()
+                rows.len()
             )),
             Err(e) => Err(format!("policy error: {e}")),
         };

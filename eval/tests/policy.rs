@@ -29,7 +29,7 @@ impl Fixed {
 }
 
 impl ObservationPolicy for Fixed {
-    fn act(&mut self, obs: &[Observation]) -> Result<Vec<[f32; 2]>, PolicyError> {
+    fn act(&mut self, obs: &[&Observation]) -> Result<Vec<[f32; 2]>, PolicyError> {
         let call = self.calls.len();
         let distinct = (0..obs.len())
             .filter(|&i| (0..i).all(|j| obs[j] != obs[i]))

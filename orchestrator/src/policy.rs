@@ -19,12 +19,11 @@ impl CqlPolicy {
 }
 
 impl ObservationPolicy for CqlPolicy {
-    fn act(&mut self, obs: &[Observation]) -> Result<Vec<[f32; 2]>, PolicyError> {
-        let refs: Vec<&Observation> = obs.iter().collect();
+    fn act(&mut self, obs: &[&Observation]) -> Result<Vec<[f32; 2]>, PolicyError> {
         let tensors = self
             .agent
             .normalizer
-            .obs_from_observations(&refs, self.agent.device)?;
+            .obs_from_observations(obs, self.agent.device)?;
         let actions = self
             .agent
             .act(&tensors)
