@@ -253,7 +253,7 @@ pub(crate) struct CorpusWriter<'a> {
     csv: String,
 }
 
-fn write_err(path: &Path, id: &str) -> impl FnOnce(womd::WomdError) -> SynthError {
+pub(crate) fn write_err(path: &Path, id: &str) -> impl FnOnce(womd::WomdError) -> SynthError {
     let (path, id) = (path.to_path_buf(), id.to_string());
     move |e| SynthError::Write {
         path,

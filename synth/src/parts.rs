@@ -18,7 +18,7 @@ use womd::{Partition, ReadMode, TfRecordReader, TfRecordWriter};
 
 use crate::config::SynthConfig;
 use crate::error::{Result, SynthError};
-use crate::generate::{encode, scenario_id, CorpusWriter, Encoded, Progress};
+use crate::generate::{encode, scenario_id, write_err, CorpusWriter, Encoded, Progress};
 use crate::stats::SynthSummary;
 
 /// Scenarios encoded in parallel before they are written (memory bound only).
@@ -82,15 +82,7 @@ where
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let indices = part_indices(cfg, part);
     let (rec_tmp, json_tmp) = (tmp(&rec_path), tmp(&json_path));
-    let werr = |path: &Path| {
-        let path = path.to_path_buf();
-        move |e: womd::WomdError| SynthError::Write {
-            path,
-            scenario_id: String::new(),
-            reason: e.to_string(),
-        }
-    };
-    let mut w = TfRecordWriter::create(&rec_tmp).map_err(werr(&rec_tmp))?;
+    let mut w = TfRecordWriter::create(&rec_tmp).map_err(write_err(&rec_tmp, ""))?;
     let done = AtomicUsize::new(0);
     let mut labels = Vec::with_capacity(indices.len());
     for chunk in indices.chunks(CHUNK) {
@@ -108,14 +100,14 @@ where
             .collect();
         for e in batch {
             let e = e?;
-            w.write_record(&e.bytes).map_err(werr(&rec_tmp))?;
+            w.write_record(&e.bytes).map_err(write_err(&rec_tmp, ""))?;
             labels.push(Encoded {
                 bytes: Vec::new(),
                 ..e
             });
         }
     }
-    w.finish().map_err(werr(&rec_tmp))?;
+    w.finish().map_err(write_err(&rec_tmp, ""))?;
     let body = PartFile {
         part,
         config: cfg.clone(),

@@ -114,6 +114,26 @@ pub struct Objects {
 }
 
 impl Objects {
+    /// Columns of `n` zeroed entries (`n` is `a * t`, or 0 when the payload cannot back them).
+    pub(crate) fn zeroed(a: usize, t: usize, n: usize) -> Self {
+        Self {
+            num_objects: a,
+            num_steps: t,
+            id: Vec::with_capacity(a),
+            object_type: Vec::with_capacity(a),
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![0.0; n],
+            yaw: vec![0.0; n],
+            length: vec![0.0; n],
+            width: vec![0.0; n],
+            height: vec![0.0; n],
+            vel_x: vec![0.0; n],
+            vel_y: vec![0.0; n],
+            valid: vec![false; n],
+        }
+    }
+
     #[inline]
     pub fn idx(&self, object: usize, step: usize) -> usize {
         object * self.num_steps + step

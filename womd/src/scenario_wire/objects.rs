@@ -24,26 +24,6 @@ const OBJECT_STATE: &Known = &[
 ];
 
 impl Objects {
-    /// Columns of `n` zeroed entries (`n` is `a * t`, or 0 when the payload cannot back them).
-    pub(crate) fn zeroed(a: usize, t: usize, n: usize) -> Self {
-        Self {
-            num_objects: a,
-            num_steps: t,
-            id: Vec::with_capacity(a),
-            object_type: Vec::with_capacity(a),
-            x: vec![0.0; n],
-            y: vec![0.0; n],
-            z: vec![0.0; n],
-            yaw: vec![0.0; n],
-            length: vec![0.0; n],
-            width: vec![0.0; n],
-            height: vec![0.0; n],
-            vel_x: vec![0.0; n],
-            vel_y: vec![0.0; n],
-            valid: vec![false; n],
-        }
-    }
-
     /// The `t` entries of object `i` in every column (empty when not reserved).
     fn rows(&mut self, i: usize, t: usize) -> Rows<'_> {
         let r = i.saturating_mul(t)..(i + 1).saturating_mul(t);
