@@ -218,6 +218,12 @@ impl SynthConfig {
 
     /// Cross-field checks: probabilities in [0, 1] summing to at most 1, every event placeable, sizes positive.
     pub fn validate(&self) -> Result<()> {
+        if self.scenarios == 0 {
+            return Err(SynthError::Config {
+                field: "scenarios",
+                reason: "must be at least 1 (an empty corpus has no shard to write)".into(),
+            });
+        }
         if self.shard_size == 0 {
             return Err(SynthError::Config {
                 field: "shard_size",
