@@ -46,5 +46,5 @@ train:
 eval:
   sim_agents: log_replay
   batch_size: 128
-  bootstrap_resamples: 1000
+  bootstrap_resamples: 2000
   log_episodes: 5

@@ -44,5 +44,13 @@ train:
 eval:
   sim_agents: log_replay
   batch_size: 64
-  bootstrap_resamples: 1000
+  bootstrap_resamples: 2000
   log_episodes: 2
+# The evaluation corpus: 400 scenarios generated from their own seed with half of them
+# holding an event, so the long-tail stratum has ~200 episodes per seed; totals are weighted
+# back to the training corpus' event share. The split's evaluation share then trains.
+eval_corpus:
+  scenarios: 400
+  seed: 1000
+  event_share: 0.5
+  min_event_scenarios: 150

@@ -45,5 +45,5 @@ train:
 eval:
   sim_agents: log_replay
   batch_size: 32
-  bootstrap_resamples: 1000
+  bootstrap_resamples: 2000
   log_episodes: 1

@@ -73,12 +73,23 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
     assert!(!table.to_lowercase().contains("nan"), "no NaN in the table");
     for r in &rows {
         assert_eq!(r.len(), header.len(), "ragged row {r:?}");
-        assert_eq!(
-            r[col("episodes")],
-            "12",
-            "every agent is evaluated on the same 12 episodes"
-        );
+        if r[col("stratum")] == "total" {
+            assert_eq!(
+                r[col("episodes")].parse::<usize>().unwrap(),
+                16 * r[col("seeds")].parse::<usize>().unwrap(),
+                "every agent is evaluated on the same 16 episodes of the evaluation corpus"
+            );
+        }
     }
+    // The strata: the evaluation corpus over-samples events (half of 16, at least 4).
+    let strata: BTreeSet<&str> = rows.iter().map(|r| r[col("stratum")].as_str()).collect();
+    assert_eq!(strata, BTreeSet::from(["event", "mundane", "total"]));
+    let events = rows
+        .iter()
+        .find(|r| r[col("stratum")] == "event" && r[col("seed")] == "0")
+        .map(|r| r[col("episodes")].parse::<usize>().unwrap())
+        .unwrap();
+    assert!((4..16).contains(&events), "{events} event episodes");
     let expert: Vec<&Vec<String>> = rows
         .iter()
         .filter(|r| r[col("agent")] == "Expert (log)" && r[col("protocol")] == "waymax")
@@ -89,6 +100,8 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
         .all(|r| rate(r, "collision_rate_pct") == 0.0 && rate(r, "offroad_rate_pct") == 0.0));
     for f in [
         "comparison.csv",
+        "effects.csv",
+        "summary.csv",
         "report.md",
         "episodes.csv",
         "config.yaml",
@@ -99,6 +112,16 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
     }
     // The report names the commit the binary was built from (orchestrator/build.rs).
     let report = std::fs::read_to_string(res_a.join("report.md")).unwrap();
+    for section in [
+        "## Paired effects against CQL+BC",
+        "## Findings",
+        "stratum `event`",
+    ] {
+        assert!(report.contains(section), "report has {section}");
+    }
+    let effects = std::fs::read_to_string(res_a.join("effects.csv")).unwrap();
+    // Six curated agents × 2 protocols × 3 strata × 10 outcomes, plus the header.
+    assert_eq!(effects.lines().count(), 1 + 6 * 2 * 3 * 10);
     let revision = env!("ORCHESTRATOR_GIT_REVISION");
     assert!(
         report.contains(&format!("built from git revision {revision};")),

@@ -45,6 +45,12 @@ train:
 eval:
   sim_agents: log_replay
   batch_size: 32
-  bootstrap_resamples: 1000
+  bootstrap_resamples: 2000
   log_episodes: 1
   backend: native
+# A separate evaluation corpus with its events over-sampled (the long-tail strata).
+eval_corpus:
+  scenarios: 16
+  seed: 1000
+  event_share: 0.5
+  min_event_scenarios: 4

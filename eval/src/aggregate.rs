@@ -1,26 +1,18 @@
-//! Aggregation of episode records into table rows: per (agent, seed, protocol) the nine
-//! metrics with 95 % percentile-bootstrap intervals over episodes, and per (agent,
-//! protocol) the mean over seed means with a Student-t interval (seed label `all`).
-//!
-//! Point statistics: rates are 100 × the mean of the episode flags; the other metrics
-//! are means over the episodes where they are defined, and under the `study` protocol
-//! over the successful episodes only (undefined, written empty, when none succeeds).
-//! The bootstrap resamples whole episodes (the same 1,000 index draws serve every
-//! metric of a row, so the conditional means are resampled as ratios); resamples in
-//! which a statistic is undefined are left out of its percentiles.
-
-use std::collections::BTreeMap;
-
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+//! Table rows of an evaluation: per (agent, protocol, stratum) an `all` row (the mean over
+//! seeds with a hierarchical-bootstrap interval, [`crate::study_stats`]) and one row per
+//! seed (Wilson intervals of rates, a scenario bootstrap of means), the nine published
+//! metrics and the at-fault collision rate. Denominators: [`crate::outcome`].
 
 use crate::episode::EpisodeRecord;
 use crate::metrics::{Metric, Protocol};
+use crate::outcome::Outcome;
+use crate::strata::Strata;
+use crate::study_stats::{Analysis, AnalysisConfig};
 
 /// The bootstrap's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BootstrapConfig {
-    /// Resamples per row (1,000).
+    /// Bootstrap resamples (2,000).
     pub resamples: usize,
     /// Base seed; each row's generator is seeded from it and the row's key.
     pub seed: u64,
@@ -31,7 +23,7 @@ pub struct BootstrapConfig {
 impl Default for BootstrapConfig {
     fn default() -> Self {
         Self {
-            resamples: 1000,
+            resamples: 2000,
             seed: 0,
             level: 0.95,
         }
@@ -42,7 +34,7 @@ impl Default for BootstrapConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum SeedLabel {
     Seed(u64),
-    /// All seeds: the mean of the seed means.
+    /// All seeds: the mean over seeds.
     All,
 }
 
@@ -58,18 +50,18 @@ impl std::fmt::Display for SeedLabel {
 /// How a row's intervals were formed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IntervalKind {
-    /// Percentile bootstrap over episodes (seed rows; `all` rows of a single seed).
-    Bootstrap,
-    /// Student-t over seed means (`all` rows of two or more seeds).
-    T,
+    /// Hierarchical percentile bootstrap over seeds and scenarios (`all` rows).
+    Hierarchical,
+    /// A seed's own interval: Wilson for rates, a scenario bootstrap for means (seed rows).
+    WilsonOrScenario,
 }
 
 impl IntervalKind {
     /// The name written in the table's `interval` column.
     pub fn name(self) -> &'static str {
         match self {
-            Self::Bootstrap => "bootstrap",
-            Self::T => "t",
+            Self::Hierarchical => "hierarchical_bootstrap",
+            Self::WilsonOrScenario => "wilson_or_scenario_bootstrap",
         }
     }
 }
@@ -94,6 +86,8 @@ pub struct MetricSummary {
     /// The point estimate, `None` when undefined.
     pub value: Option<f64>,
     pub interval: Option<Interval>,
+    /// Seeds whose own estimate is defined (1 or 0 in a seed row).
+    pub seeds: usize,
 }
 
 /// One row of `table.csv`.
@@ -102,6 +96,8 @@ pub struct AggregateRow {
     pub agent: String,
     pub protocol: Protocol,
     pub seed: SeedLabel,
+    /// The stratum (`all`, or `total` / a stratum name when the evaluation is stratified).
+    pub stratum: String,
     /// Episodes summarised (failed ones included).
     pub episodes: usize,
     pub failures: usize,
@@ -110,38 +106,19 @@ pub struct AggregateRow {
     /// Seeds summarised (1 for a seed row).
     pub seeds: usize,
     pub interval_kind: IntervalKind,
-    /// Indexed by [`Metric::index`].
-    pub metrics: [MetricSummary; 9],
+    /// Indexed by [`Outcome::index`]: the nine metrics, then the at-fault collision rate.
+    pub outcomes: [MetricSummary; 10],
 }
 
 impl AggregateRow {
     /// The summary of `m`.
     pub fn metric(&self, m: Metric) -> &MetricSummary {
-        &self.metrics[m.index()]
+        &self.outcomes[m.index()]
     }
-}
-
-/// The point statistic of `m` over the records `idx` of `recs`.
-fn statistic(recs: &[&EpisodeRecord], idx: &[usize], m: Metric, protocol: Protocol) -> Option<f64> {
-    let (mut sum, mut n) = (0.0, 0usize);
-    for &i in idx {
-        let r = recs[i];
-        if !m.is_rate() && protocol.success_conditional() && !r.is_success() {
-            continue;
-        }
-        if let Some(v) = r.value(m).filter(|v| v.is_finite()) {
-            sum += v;
-            n += 1;
-        }
+    /// The summary of `o`.
+    pub fn outcome(&self, o: Outcome) -> &MetricSummary {
+        &self.outcomes[o.index()]
     }
-    (n > 0).then(|| {
-        let mean = sum / n as f64;
-        if m.is_rate() {
-            100.0 * mean
-        } else {
-            mean
-        }
-    })
 }
 
 /// The `q` quantile (0..=1) of sorted values, linear between order statistics.
@@ -155,134 +132,91 @@ pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
     Some(sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64))
 }
 
-/// FNV-1a of a row key, to give every row its own bootstrap stream.
-fn key_hash(key: &str) -> u64 {
-    key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+/// Aggregates records of one stratum (every scenario in one) into table rows with the
+/// analysis of [`crate::study_stats`]: per (agent, protocol) one `all` row and one row per seed.
+pub fn aggregate(records: &[EpisodeRecord], cfg: &BootstrapConfig) -> Vec<AggregateRow> {
+    let an = Analysis::run(
+        records,
+        &Strata::single(),
+        &AnalysisConfig {
+            resamples: cfg.resamples,
+            seed: cfg.seed,
+            level: cfg.level,
+            ..AnalysisConfig::default()
+        },
+    );
+    rows(&an)
 }
 
-/// The nine summaries of one group of episode records with bootstrap intervals.
-pub fn bootstrap_row(
-    recs: &[&EpisodeRecord],
-    protocol: Protocol,
-    cfg: &BootstrapConfig,
-    key: &str,
-) -> [MetricSummary; 9] {
-    let n = recs.len();
-    let all: Vec<usize> = (0..n).collect();
-    let mut out = [MetricSummary::default(); 9];
-    for m in Metric::ALL {
-        out[m.index()].value = statistic(recs, &all, m, protocol);
-    }
-    if n == 0 || cfg.resamples == 0 {
+/// The table rows of an analysis: per agent (first appearance), protocol (Waymax, study) and
+/// stratum slot (total first), the seed rows then the `all` row.
+pub fn rows(an: &Analysis) -> Vec<AggregateRow> {
+    let mut out = Vec::new();
+    let Some(first) = an.protocols.first() else {
         return out;
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ key_hash(key));
-    let mut draws: Vec<Vec<f64>> = (0..9).map(|_| Vec::with_capacity(cfg.resamples)).collect();
-    let mut idx = vec![0usize; n];
-    for _ in 0..cfg.resamples {
-        for slot in idx.iter_mut() {
-            *slot = rng.gen_range(0..n);
-        }
-        for m in Metric::ALL {
-            if let Some(v) = statistic(recs, &idx, m, protocol) {
-                draws[m.index()].push(v);
+    };
+    for agent in &first.panel.agents {
+        for pa in &an.protocols {
+            let Some(ai) = pa.panel.agent(agent) else {
+                continue;
+            };
+            let seeds = &pa.panel.seeds[ai];
+            for slot in 0..an.strata.slots() {
+                let stratum = an.strata.slot_name(slot).to_string();
+                for (s, &seed) in seeds.iter().enumerate() {
+                    let mut outcomes = [MetricSummary::default(); 10];
+                    for o in Outcome::ALL {
+                        let (_, e) = pa.summaries[ai][o.index()][slot].per_seed[s];
+                        outcomes[o.index()] = MetricSummary {
+                            value: e.value,
+                            interval: e.interval,
+                            seeds: usize::from(e.value.is_some()),
+                        };
+                    }
+                    out.push(AggregateRow {
+                        agent: agent.clone(),
+                        protocol: pa.panel.protocol,
+                        seed: SeedLabel::Seed(seed),
+                        stratum: stratum.clone(),
+                        episodes: pa.panel.seed_count(ai, s, slot, |_| true),
+                        failures: pa.panel.seed_count(ai, s, slot, |r| r.failed),
+                        successes: pa.panel.seed_count(ai, s, slot, |r| r.success),
+                        seeds: 1,
+                        interval_kind: IntervalKind::WilsonOrScenario,
+                        outcomes,
+                    });
+                }
+                let mut outcomes = [MetricSummary::default(); 10];
+                for o in Outcome::ALL {
+                    let sm = &pa.summaries[ai][o.index()][slot];
+                    outcomes[o.index()] = MetricSummary {
+                        value: sm.mean.value,
+                        interval: sm.mean.interval,
+                        seeds: sm.seeds_defined,
+                    };
+                }
+                out.push(AggregateRow {
+                    agent: agent.clone(),
+                    protocol: pa.panel.protocol,
+                    seed: SeedLabel::All,
+                    stratum,
+                    episodes: (0..seeds.len())
+                        .map(|s| pa.panel.seed_count(ai, s, slot, |_| true))
+                        .sum(),
+                    failures: (0..seeds.len())
+                        .map(|s| pa.panel.seed_count(ai, s, slot, |r| r.failed))
+                        .sum(),
+                    successes: (0..seeds.len())
+                        .map(|s| pa.panel.seed_count(ai, s, slot, |r| r.success))
+                        .sum(),
+                    seeds: seeds.len(),
+                    interval_kind: IntervalKind::Hierarchical,
+                    outcomes,
+                });
             }
-        }
-    }
-    let alpha = (1.0 - cfg.level) / 2.0;
-    for m in Metric::ALL {
-        let d = &mut draws[m.index()];
-        d.sort_by(f64::total_cmp);
-        if let (Some(lo), Some(hi)) = (quantile(d, alpha), quantile(d, 1.0 - alpha)) {
-            out[m.index()].interval = Some(Interval { lo, hi });
         }
     }
     out
-}
-
-/// Groups records by (agent, seed, protocol) into seed rows, then adds one `all` row per
-/// (agent, protocol). Rows come sorted by agent (first appearance), protocol, seed.
-pub fn aggregate(records: &[EpisodeRecord], cfg: &BootstrapConfig) -> Vec<AggregateRow> {
-    let mut agent_order: Vec<&str> = Vec::new();
-    let mut groups: BTreeMap<(usize, Protocol, u64), Vec<&EpisodeRecord>> = BTreeMap::new();
-    for r in records {
-        let a = match agent_order.iter().position(|&x| x == r.agent) {
-            Some(a) => a,
-            None => {
-                agent_order.push(&r.agent);
-                agent_order.len() - 1
-            }
-        };
-        groups.entry((a, r.protocol, r.seed)).or_default().push(r);
-    }
-    let mut rows = Vec::new();
-    let mut current: Vec<AggregateRow> = Vec::new();
-    let flush = |current: &mut Vec<AggregateRow>, rows: &mut Vec<AggregateRow>| {
-        if let Some(first) = current.first() {
-            let all = across_seeds(current, cfg.level, &first.agent.clone(), first.protocol);
-            rows.append(current);
-            rows.push(all);
-        }
-    };
-    let mut last_key: Option<(usize, Protocol)> = None;
-    for ((a, protocol, seed), recs) in &groups {
-        if last_key.is_some_and(|k| k != (*a, *protocol)) {
-            flush(&mut current, &mut rows);
-        }
-        last_key = Some((*a, *protocol));
-        let agent = agent_order[*a].to_string();
-        let key = format!("{agent}\u{1f}{seed}\u{1f}{}", protocol.name());
-        current.push(AggregateRow {
-            episodes: recs.len(),
-            failures: recs.iter().filter(|r| r.failure.is_some()).count(),
-            successes: recs.iter().filter(|r| r.is_success()).count(),
-            seeds: 1,
-            interval_kind: IntervalKind::Bootstrap,
-            metrics: bootstrap_row(recs, *protocol, cfg, &key),
-            agent,
-            protocol: *protocol,
-            seed: SeedLabel::Seed(*seed),
-        });
-    }
-    flush(&mut current, &mut rows);
-    rows
-}
-
-/// The `all` row over seed rows: the mean of the defined seed means, with a t-interval
-/// over them when two or more seeds define it; a single seed carries its bootstrap interval.
-fn across_seeds(
-    seed_rows: &[AggregateRow],
-    level: f64,
-    agent: &str,
-    protocol: Protocol,
-) -> AggregateRow {
-    let k = seed_rows.len();
-    let mut metrics = [MetricSummary::default(); 9];
-    for m in Metric::ALL {
-        let means: Vec<f64> = seed_rows.iter().filter_map(|r| r.metric(m).value).collect();
-        metrics[m.index()] = if k == 1 {
-            *seed_rows[0].metric(m)
-        } else {
-            mean_t_interval(&means, level)
-        };
-    }
-    AggregateRow {
-        agent: agent.to_string(),
-        protocol,
-        seed: SeedLabel::All,
-        episodes: seed_rows.iter().map(|r| r.episodes).sum(),
-        failures: seed_rows.iter().map(|r| r.failures).sum(),
-        successes: seed_rows.iter().map(|r| r.successes).sum(),
-        seeds: k,
-        interval_kind: if k == 1 {
-            IntervalKind::Bootstrap
-        } else {
-            IntervalKind::T
-        },
-        metrics,
-    }
 }
 
 /// Mean of `xs` with the two-sided Student-t interval at `level` (interval only for ≥ 2 values).
@@ -303,6 +237,7 @@ pub fn mean_t_interval(xs: &[f64], level: f64) -> MetricSummary {
     MetricSummary {
         value: Some(mean),
         interval,
+        seeds: k,
     }
 }
 
@@ -350,7 +285,7 @@ fn ln_gamma(x: f64) -> f64 {
 }
 
 /// The regularised incomplete beta I_x(a, b), by its continued fraction (modified Lentz).
-fn reg_inc_beta(a: f64, b: f64, x: f64) -> f64 {
+pub(crate) fn reg_inc_beta(a: f64, b: f64, x: f64) -> f64 {
     if x <= 0.0 {
         return 0.0;
     }

@@ -86,6 +86,9 @@ pub struct EpisodeRecord {
     /// before simulating has every other metric undefined.
     pub values: MetricValues,
     pub failure: Option<Failure>,
+    /// Whether the SDC is at fault for its collision; `None` without a collision.
+    #[serde(default)]
+    pub collision_at_fault: Option<bool>,
 }
 
 impl EpisodeRecord {
@@ -224,6 +227,7 @@ pub fn evaluate_with(
                                     protocol,
                                     values,
                                     failure: Some(failure.clone()),
+                                    collision_at_fault: None,
                                 }
                             })
                             .collect();
@@ -254,6 +258,7 @@ pub fn evaluate_with(
                                     protocol: *protocol,
                                     values,
                                     failure: failure.clone(),
+                                    collision_at_fault: None,
                                 }
                             })
                             .collect();

@@ -13,6 +13,7 @@
 
 pub mod aggregate;
 pub mod backend;
+pub mod effects;
 pub mod episode;
 pub mod error;
 pub mod figures;
@@ -22,9 +23,13 @@ pub mod grid;
 pub mod map;
 pub mod mcap_log;
 pub mod metrics;
+pub mod outcome;
 pub mod parity;
 pub mod policy;
 pub mod report;
+pub mod stats;
+pub mod strata;
+pub mod study_stats;
 pub mod table;
 
 pub use aggregate::{aggregate, AggregateRow, BootstrapConfig, Interval, SeedLabel};
@@ -35,4 +40,7 @@ pub use episode::{
 };
 pub use error::{EvalError, Result};
 pub use metrics::{Metric, Protocol};
+pub use outcome::Outcome;
 pub use policy::{ObservationPolicy, PolicyError, SdcDriver};
+pub use strata::Strata;
+pub use study_stats::{Analysis, AnalysisConfig};

@@ -10,6 +10,8 @@ use crate::aggregate::{AggregateRow, SeedLabel};
 use crate::episode::EpisodeRecord;
 use crate::error::{io_err, EvalError, Result};
 use crate::metrics::{Metric, Protocol};
+use crate::outcome::Outcome;
+use crate::strata::Strata;
 
 /// Family of the reference rows.
 pub const REFERENCE_FAMILY: &str = "reference";
@@ -70,7 +72,8 @@ pub fn parse_csv_line(line: &str) -> Vec<String> {
     fields
 }
 
-fn write_file(path: &Path, text: &str) -> Result<()> {
+/// Writes `text` to `path`, creating its folder.
+pub fn write_file(path: &Path, text: &str) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     }
@@ -85,11 +88,12 @@ pub fn episodes_header() -> Vec<String> {
         .collect();
     h.extend(Metric::ALL.iter().map(|m| m.episode_column().to_string()));
     h.extend(["failed", "failure_step", "failure_reason"].map(String::from));
+    h.extend(["collision_at_fault", "stratum", "event", "map_family"].map(String::from));
     h
 }
 
-/// Writes the per-episode records.
-pub fn write_episodes(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
+/// Writes the per-episode records with each scenario's stratum and labels.
+pub fn write_episodes(path: &Path, records: &[EpisodeRecord], strata: &Strata) -> Result<()> {
     let mut s = episodes_header().join(",");
     s.push('\n');
     for r in records {
@@ -116,6 +120,14 @@ pub fn write_episodes(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
         f.push(csv_field(
             r.failure.as_ref().map_or("", |x| x.reason.as_str()),
         ));
+        f.push(
+            r.collision_at_fault
+                .map_or(String::new(), |b| u8::from(b).to_string()),
+        );
+        f.push(csv_field(&strata.names[strata.stratum_of(&r.scenario_id)]));
+        let label = strata.label(&r.scenario_id);
+        f.push(csv_field(label.map_or("", |l| l.event.as_str())));
+        f.push(csv_field(label.map_or("", |l| l.map_family.as_str())));
         let _ = writeln!(s, "{}", f.join(","));
     }
     write_file(path, &s)
@@ -126,9 +138,11 @@ pub fn write_episodes(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
 pub fn table_header() -> Vec<String> {
     let mut h: Vec<String> = vec!["agent".into(), "family".into(), "scale".into()];
     h.extend(Metric::ALL.iter().map(|m| m.column().to_string()));
+    h.push(Outcome::AtFaultCollision.column().to_string());
     h.extend(
         [
             "protocol",
+            "stratum",
             "seed",
             "episodes",
             "failures",
@@ -138,9 +152,12 @@ pub fn table_header() -> Vec<String> {
         ]
         .map(String::from),
     );
-    for m in Metric::ALL {
-        h.push(format!("{}_lo", m.column()));
-        h.push(format!("{}_hi", m.column()));
+    for o in Outcome::ALL {
+        h.push(format!("{}_lo", o.column()));
+        h.push(format!("{}_hi", o.column()));
+    }
+    for o in Outcome::ALL {
+        h.push(format!("{}_seeds", o.column()));
     }
     h
 }
@@ -152,9 +169,10 @@ pub fn write_table(path: &Path, rows: &[AggregateRow]) -> Result<()> {
     for r in rows {
         let (family, scale) = family_scale(&r.agent);
         let mut f = vec![csv_field(&r.agent), family.to_string(), scale.to_string()];
-        f.extend(Metric::ALL.iter().map(|&m| num(r.metric(m).value)));
+        f.extend(Outcome::ALL.iter().map(|&o| num(r.outcome(o).value)));
         f.extend([
             r.protocol.name().to_string(),
+            csv_field(&r.stratum),
             r.seed.to_string(),
             r.episodes.to_string(),
             r.failures.to_string(),
@@ -162,11 +180,12 @@ pub fn write_table(path: &Path, rows: &[AggregateRow]) -> Result<()> {
             r.seeds.to_string(),
             r.interval_kind.name().to_string(),
         ]);
-        for m in Metric::ALL {
-            let iv = r.metric(m).interval;
+        for o in Outcome::ALL {
+            let iv = r.outcome(o).interval;
             f.push(num(iv.map(|i| i.lo)));
             f.push(num(iv.map(|i| i.hi)));
         }
+        f.extend(Outcome::ALL.iter().map(|&o| r.outcome(o).seeds.to_string()));
         let _ = writeln!(s, "{}", f.join(","));
     }
     write_file(path, &s)
@@ -250,16 +269,21 @@ pub struct ComparisonRow {
     pub published: Option<f64>,
     /// ours − published.
     pub difference: Option<f64>,
-    /// Whether the published value lies in our interval; `None` without an interval.
-    pub published_inside_interval: Option<bool>,
 }
 
-/// Compares our `all` rows with the published rows of the same agent, every metric of
-/// both protocols (the published numbers follow the `study` protocol). Agents the
-/// published table lacks (the references) are not compared.
+/// Compares our `all` rows (the whole evaluation: the `all` or prevalence-weighted `total`
+/// stratum) with the published rows of the same agent, every metric of both protocols (the
+/// published numbers follow the `study` protocol). Agents the published table lacks (the
+/// references) are not compared. Whether a published value falls inside our interval is
+/// not reported: it rewards wide intervals; the paired effects are compared instead
+/// ([`crate::effects`]).
 pub fn compare(rows: &[AggregateRow], published: &[PublishedRow]) -> Vec<ComparisonRow> {
     let mut out = Vec::new();
-    for r in rows.iter().filter(|r| r.seed == SeedLabel::All) {
+    let whole = |r: &&AggregateRow| {
+        r.seed == SeedLabel::All
+            && (r.stratum == crate::strata::ALL_STRATUM || r.stratum == crate::strata::TOTAL)
+    };
+    for r in rows.iter().filter(whole) {
         let Some(p) = published.iter().find(|p| p.agent == r.agent) else {
             continue;
         };
@@ -275,7 +299,6 @@ pub fn compare(rows: &[AggregateRow], published: &[PublishedRow]) -> Vec<Compari
                 ours_hi: s.interval.map(|i| i.hi),
                 published: pv,
                 difference: s.value.zip(pv).map(|(a, b)| a - b),
-                published_inside_interval: s.interval.zip(pv).map(|(i, v)| i.contains(v)),
             });
         }
     }
@@ -283,7 +306,7 @@ pub fn compare(rows: &[AggregateRow], published: &[PublishedRow]) -> Vec<Compari
 }
 
 /// The header of `comparison.csv`.
-pub const COMPARISON_HEADER: [&str; 9] = [
+pub const COMPARISON_HEADER: [&str; 8] = [
     "agent",
     "protocol",
     "metric",
@@ -292,7 +315,6 @@ pub const COMPARISON_HEADER: [&str; 9] = [
     "ours_hi",
     "published",
     "difference",
-    "published_inside_interval",
 ];
 
 /// Writes the comparison.
@@ -309,8 +331,6 @@ pub fn write_comparison(path: &Path, rows: &[ComparisonRow]) -> Result<()> {
             num(r.ours_hi),
             num(r.published),
             num(r.difference),
-            r.published_inside_interval
-                .map_or(String::new(), |b| b.to_string()),
         ];
         let _ = writeln!(s, "{}", f.join(","));
     }

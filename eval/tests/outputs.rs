@@ -32,6 +32,7 @@ fn rec(
         protocol,
         values,
         failure: None,
+        collision_at_fault: None,
     }
 }
 
@@ -75,8 +76,9 @@ fn study_means_are_over_successes_and_empty_when_none_succeeds() {
 #[test]
 fn bootstrap_interval_contains_the_mean_and_is_deterministic() {
     let recs: Vec<EpisodeRecord> = (0..200)
-        .map(|k| {
-            rec(
+        .map(|k| EpisodeRecord {
+            scenario_id: format!("e{k:03}"),
+            ..rec(
                 "CQL",
                 3,
                 Protocol::Waymax,
@@ -90,7 +92,7 @@ fn bootstrap_interval_contains_the_mean_and_is_deterministic() {
     let b = aggregate(&recs, &cfg);
     assert_eq!(a, b);
     let r = row(&a, "CQL", Protocol::Waymax, SeedLabel::Seed(3));
-    assert_eq!(r.interval_kind, IntervalKind::Bootstrap);
+    assert_eq!(r.interval_kind, IntervalKind::WilsonOrScenario);
     for m in [
         Metric::CollisionRate,
         Metric::SuccessRate,
@@ -100,10 +102,12 @@ fn bootstrap_interval_contains_the_mean_and_is_deterministic() {
         let (v, iv) = (s.value.unwrap(), s.interval.unwrap());
         assert!(iv.lo < v && v < iv.hi, "{m:?}: {v} not inside {iv:?}");
     }
-    // Collision rate 29/200 = 14.5 %; the binomial standard error is 2.5 points, so the
-    // 95 % interval is about ±4.9.
+    // Collision rate 29/200 = 14.5 %: Wilson's interval is [10.3, 20.1] %.
     let iv = r.metric(Metric::CollisionRate).interval.unwrap();
-    assert!((iv.hi - iv.lo - 9.8).abs() < 2.5, "{iv:?}");
+    assert!(
+        (iv.lo - 10.30).abs() < 0.05 && (iv.hi - 20.07).abs() < 0.05,
+        "{iv:?}"
+    );
     let other = aggregate(&recs, &BootstrapConfig { seed: 99, ..cfg });
     assert_ne!(
         row(&other, "CQL", Protocol::Waymax, SeedLabel::Seed(3))
@@ -111,34 +115,48 @@ fn bootstrap_interval_contains_the_mean_and_is_deterministic() {
             .interval,
         r.metric(Metric::Progression).interval
     );
-    // A single seed: the `all` row carries the bootstrap interval.
+    // A single seed: the `all` row's hierarchical bootstrap is a scenario bootstrap, the
+    // same draws as the seed row's interval of a mean.
     let all = row(&a, "CQL", Protocol::Waymax, SeedLabel::All);
-    assert_eq!(all.metrics, r.metrics);
-    assert_eq!(all.interval_kind, IntervalKind::Bootstrap);
+    assert_eq!(all.interval_kind, IntervalKind::Hierarchical);
+    let prog = Metric::Progression;
+    assert_eq!(all.metric(prog).value, r.metric(prog).value);
+    assert_eq!(all.metric(prog).interval, r.metric(prog).interval);
+    let iv = all.metric(Metric::CollisionRate).interval.unwrap();
+    assert!(
+        iv.lo >= 0.0 && iv.hi <= 100.0 && iv.lo < 14.5 && 14.5 < iv.hi,
+        "{iv:?}"
+    );
 }
 
 #[test]
-fn across_seeds_is_a_t_interval_over_seed_means() {
+fn across_seeds_resamples_seeds_and_stays_inside_the_seed_range() {
     let mut recs = Vec::new();
     // Seed means of progression: 10, 20, 30.
     for (seed, p) in [(0u64, 10.0), (1, 20.0), (2, 30.0)] {
-        for _ in 0..4 {
-            recs.push(rec("CQL-E", seed, Protocol::Waymax, true, p));
+        for k in 0..4 {
+            recs.push(EpisodeRecord {
+                scenario_id: format!("e{k}"),
+                ..rec("CQL-E", seed, Protocol::Waymax, true, p)
+            });
         }
     }
     let rows = aggregate(&recs, &BootstrapConfig::default());
     assert_eq!(rows.len(), 4);
     let all = row(&rows, "CQL-E", Protocol::Waymax, SeedLabel::All);
-    assert_eq!(all.interval_kind, IntervalKind::T);
+    assert_eq!(all.interval_kind, IntervalKind::Hierarchical);
     assert_eq!((all.seeds, all.episodes), (3, 12));
     let s = all.metric(Metric::Progression);
     assert_eq!(s.value, Some(20.0));
     let iv = s.interval.unwrap();
-    // sd 10, k 3, t(0.975, 2) = 4.3027: half-width 24.84.
+    // Resampling 3 seeds: the mean of a draw lies in [10, 30], and draws like (10, 10, 10)
+    // (probability 1/27 each end) put the 2.5 / 97.5 % percentiles at 10 and 30 or just inside.
+    // A t-interval (half-width 24.8) would reach below 0.
     assert!(
-        (iv.hi - 20.0 - 4.302_653 * 10.0 / 3f64.sqrt()).abs() < 1e-3,
+        iv.lo >= 10.0 && iv.lo < 15.0 && iv.hi <= 30.0 && iv.hi > 25.0,
         "{iv:?}"
     );
+    assert_eq!(s.seeds, 3);
 }
 
 fn write_read(rows: &[AggregateRow]) -> (Vec<String>, Vec<Vec<String>>, String) {
@@ -176,12 +194,20 @@ fn table_has_the_published_columns_then_ours_and_no_nan() {
     .unwrap();
     let pub_header = parse_csv_line(published.lines().next().unwrap());
     assert_eq!(header[..pub_header.len()], pub_header[..]);
-    assert_eq!(header.len(), pub_header.len() + 7 + 18);
+    // Ours: at-fault collision; 8 run columns; 10 × (lo, hi); 10 × seeds.
+    assert_eq!(header.len(), pub_header.len() + 1 + 8 + 20 + 10);
     for m in Metric::ALL {
         assert!(header.contains(&format!("{}_lo", m.column())));
         assert!(header.contains(&format!("{}_hi", m.column())));
     }
-    for col in ["protocol", "seed", "episodes", "failures", "successes"] {
+    for col in [
+        "protocol",
+        "stratum",
+        "seed",
+        "episodes",
+        "failures",
+        "successes",
+    ] {
         assert!(header.iter().any(|h| h == col), "{col}");
     }
     assert!(!text.to_lowercase().contains("nan") && !text.contains("inf"));
@@ -210,7 +236,8 @@ fn table_has_the_published_columns_then_ours_and_no_nan() {
     // The per-episode CSV quotes the failure reason (it holds a comma).
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("episodes.csv");
-    table::write_episodes(&p, &recs).unwrap();
+    let strata = eval::Strata::from_events([("s5", "cut_in", "merge")], 0.1, "test");
+    table::write_episodes(&p, &recs, &strata).unwrap();
     let ep = std::fs::read_to_string(&p).unwrap();
     let lines: Vec<Vec<String>> = ep.lines().map(parse_csv_line).collect();
     assert_eq!(lines[0], table::episodes_header());
@@ -223,6 +250,15 @@ fn table_has_the_published_columns_then_ours_and_no_nan() {
         ""
     );
     assert!(lines.iter().all(|l| l.len() == lines[0].len()));
+    let at = |name: &str| lines[0].iter().position(|h| h == name).unwrap();
+    assert_eq!(
+        (
+            &lines[1][at("stratum")][..],
+            &lines[1][at("event")][..],
+            &lines[1][at("map_family")][..]
+        ),
+        ("event", "cut_in", "merge")
+    );
 }
 
 #[test]
@@ -234,40 +270,45 @@ fn comparison_differences_and_interval_membership() {
     let cql = published.iter().find(|p| p.agent == "CQL").unwrap();
     assert_eq!(cql.values[Metric::CollisionRate.index()], Some(16.0));
     assert_eq!(cql.values[Metric::RedLightViolation.index()], Some(15.0));
-    let mut metrics = [MetricSummary::default(); 9];
-    metrics[Metric::CollisionRate.index()] = MetricSummary {
+    let mut outcomes = [MetricSummary::default(); 10];
+    outcomes[Metric::CollisionRate.index()] = MetricSummary {
         value: Some(12.0),
         interval: Some(eval::Interval { lo: 9.0, hi: 15.0 }),
+        seeds: 3,
     };
-    metrics[Metric::OffroadRate.index()] = MetricSummary {
+    outcomes[Metric::OffroadRate.index()] = MetricSummary {
         value: Some(30.0),
         interval: Some(eval::Interval { lo: 25.0, hi: 35.0 }),
+        seeds: 3,
     };
-    metrics[Metric::Progression.index()] = MetricSummary {
+    outcomes[Metric::Progression.index()] = MetricSummary {
         value: Some(20.0),
         interval: None,
+        seeds: 3,
     };
-    let ours = |agent: &str, seed| AggregateRow {
+    let ours = |agent: &str, seed, stratum: &str| AggregateRow {
         agent: agent.into(),
         protocol: Protocol::Study,
         seed,
+        stratum: stratum.into(),
         episodes: 200,
         failures: 0,
         successes: 120,
         seeds: 3,
-        interval_kind: IntervalKind::T,
-        metrics,
+        interval_kind: IntervalKind::Hierarchical,
+        outcomes,
     };
     let rows = vec![
-        ours("CQL", SeedLabel::Seed(0)),
-        ours("CQL", SeedLabel::All),
-        ours("Expert (log)", SeedLabel::All),
+        ours("CQL", SeedLabel::Seed(0), "all"),
+        ours("CQL", SeedLabel::All, "all"),
+        ours("CQL", SeedLabel::All, "event"),
+        ours("Expert (log)", SeedLabel::All, "all"),
     ];
     let cmp = compare(&rows, &published);
     assert_eq!(
         cmp.len(),
         9,
-        "one agent in the published table, nine metrics, seed-all only"
+        "one agent in the published table, nine metrics, seed-all rows of the whole evaluation only"
     );
     let cell = |m: Metric| cmp.iter().find(|c| c.metric == m).unwrap();
     let c = cell(Metric::CollisionRate);
@@ -275,12 +316,6 @@ fn comparison_differences_and_interval_membership() {
         (c.ours, c.published, c.difference),
         (Some(12.0), Some(16.0), Some(-4.0))
     );
-    assert_eq!(c.published_inside_interval, Some(false));
-    assert_eq!(
-        cell(Metric::OffroadRate).published_inside_interval,
-        Some(true)
-    );
-    assert_eq!(cell(Metric::Progression).published_inside_interval, None);
     assert!((cell(Metric::Progression).difference.unwrap() - 0.73).abs() < 1e-9);
     assert_eq!(cell(Metric::MaxJerk).ours, None);
     assert_eq!(cell(Metric::MaxJerk).difference, None);
@@ -302,7 +337,6 @@ fn comparison_differences_and_interval_membership() {
             "15.0000",
             "16.0000",
             "-4.0000",
-            "false"
         ]
     );
 }
@@ -406,12 +440,18 @@ fn rollout_log_filmstrip_figures_and_report() {
         "# Evaluation\n\nRun metadata here.",
         &rows,
         &cmp,
-        &[("Safety".into(), "safety_study.png".into())],
+        &eval::report::ReportParts {
+            figures: vec![("Safety".into(), "safety_study.png".into())],
+            findings: "- a finding".into(),
+            ..Default::default()
+        },
     )
     .unwrap();
     let md = std::fs::read_to_string(&report).unwrap();
     assert!(md.starts_with("# Evaluation"));
-    assert!(md.contains("## Results, `study` protocol"));
+    assert!(md.contains("## Results, `study` protocol, stratum `all`"));
+    assert!(md.contains("## Per-seed rates"));
+    assert!(md.trim_end().ends_with("- a finding"));
     assert!(md.contains("| Constant velocity | reference |"));
     assert!(md.contains("![Safety](safety_study.png)"));
 }
@@ -419,20 +459,21 @@ fn rollout_log_filmstrip_figures_and_report() {
 #[test]
 fn radar_normalisation_orients_every_axis_best_high() {
     let mk = |agent: &str, coll: f64, prog: f64| {
-        let mut metrics = [MetricSummary::default(); 9];
-        metrics[Metric::CollisionRate.index()].value = Some(coll);
-        metrics[Metric::Progression.index()].value = Some(prog);
-        metrics[Metric::MaxJerk.index()].value = Some(5.0);
+        let mut outcomes = [MetricSummary::default(); 10];
+        outcomes[Metric::CollisionRate.index()].value = Some(coll);
+        outcomes[Metric::Progression.index()].value = Some(prog);
+        outcomes[Metric::MaxJerk.index()].value = Some(5.0);
         AggregateRow {
             agent: agent.into(),
             protocol: Protocol::Study,
             seed: SeedLabel::All,
+            stratum: "all".into(),
             episodes: 1,
             failures: 0,
             successes: 1,
             seeds: 1,
-            interval_kind: IntervalKind::Bootstrap,
-            metrics,
+            interval_kind: IntervalKind::Hierarchical,
+            outcomes,
         }
     };
     let a = mk("A", 10.0, 30.0);

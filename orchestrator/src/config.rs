@@ -54,6 +54,122 @@ fn is_native(b: &str) -> bool {
     b == eval::backend::NATIVE
 }
 
+/// A synthetic evaluation corpus generated from its own seed, with its events over-sampled so
+/// the long-tail strata hold enough episodes; the results weight the strata back to the
+/// training corpus' prevalence. With it, every scenario of the training corpus trains or
+/// validates. Built-in corpus only.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalCorpusConfig {
+    pub scenarios: usize,
+    pub seed: u64,
+    /// Share of its scenarios that hold an event (the training mix scaled to this total).
+    pub event_share: f64,
+    /// The run refuses to start when the generated corpus holds fewer event scenarios.
+    pub min_event_scenarios: usize,
+}
+
+impl EvalCorpusConfig {
+    /// The generator config of the evaluation corpus: the training corpus' families and
+    /// event mix, the mix scaled to `event_share`.
+    pub fn synth_config(&self, train: &synth::SynthConfig) -> synth::SynthConfig {
+        let mut cfg = train.clone();
+        cfg.scenarios = self.scenarios;
+        cfg.seed = self.seed;
+        let total = train.events.total();
+        if total > 0.0 {
+            let k = self.event_share / total;
+            let e = &mut cfg.events;
+            for p in [
+                &mut e.lead_hard_brake,
+                &mut e.cut_in,
+                &mut e.merge_conflict,
+                &mut e.pedestrian_step_out,
+                &mut e.red_light_runner,
+                &mut e.stalled_vehicle,
+            ] {
+                *p *= k;
+            }
+        }
+        cfg
+    }
+}
+
+/// How the results compare agents (`docs/evaluation.md`, Statistics).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalysisSection {
+    /// The agent every effect is measured against.
+    pub baseline: String,
+    /// The primary endpoint: a `table.csv` metric column (Holm-corrected across the curated agents).
+    pub primary_endpoint: String,
+    /// The protocol the primary endpoint is read under: `study` or `waymax`.
+    pub primary_protocol: String,
+    /// Significance level and the power the minimum detectable difference is stated at.
+    pub alpha: f64,
+    pub power: f64,
+}
+
+impl Default for AnalysisSection {
+    fn default() -> Self {
+        Self {
+            baseline: "CQL+BC".into(),
+            primary_endpoint: "collision_rate_pct".into(),
+            primary_protocol: "study".into(),
+            alpha: 0.05,
+            power: 0.8,
+        }
+    }
+}
+
+impl AnalysisSection {
+    /// The analysis settings, with the bootstrap's resamples and seed.
+    pub fn to_config(&self, resamples: usize, seed: u64) -> anyhow::Result<eval::AnalysisConfig> {
+        let primary = eval::Outcome::from_column(&self.primary_endpoint).with_context(|| {
+            let names: Vec<&str> = eval::Outcome::ALL.iter().map(|o| o.column()).collect();
+            format!(
+                "config: analysis.primary_endpoint `{}` is not one of {}",
+                self.primary_endpoint,
+                names.join(", ")
+            )
+        })?;
+        let primary_protocol =
+            eval::Protocol::from_name(&self.primary_protocol).with_context(|| {
+                format!(
+                    "config: analysis.primary_protocol must be study or waymax, not {}",
+                    self.primary_protocol
+                )
+            })?;
+        if !(self.alpha > 0.0 && self.alpha < 1.0 && self.power > 0.0 && self.power < 1.0) {
+            bail!("config: analysis.alpha and analysis.power must lie in (0, 1)");
+        }
+        let compared = learn_agents()
+            .into_iter()
+            .filter(|a| *a != self.baseline && *a != "CQL")
+            .map(String::from)
+            .collect();
+        Ok(eval::AnalysisConfig {
+            resamples,
+            seed,
+            baseline: self.baseline.clone(),
+            compared,
+            primary,
+            primary_protocol,
+            alpha: self.alpha,
+            power: self.power,
+            ..eval::AnalysisConfig::default()
+        })
+    }
+}
+
+/// The eight agents' names, in table order.
+fn learn_agents() -> Vec<&'static str> {
+    crate::stages::train::AGENTS
+        .iter()
+        .map(|a| a.name)
+        .collect()
+}
+
 /// Everything `run-suite` does, resolved; written beside every output it makes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -70,6 +186,11 @@ pub struct SuiteConfig {
     pub scouts: learn::ScoutConfig,
     pub train: TrainSection,
     pub eval: EvalSection,
+    /// A separate, stratified synthetic evaluation corpus (`None`: evaluate on the split).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_corpus: Option<EvalCorpusConfig>,
+    #[serde(default)]
+    pub analysis: AnalysisSection,
 }
 
 impl SuiteConfig {
@@ -110,6 +231,14 @@ impl SuiteConfig {
             || self.train.validate_every == 0
         {
             bail!("config: train.log_every, validate_every and checkpoint_every must be positive");
+        }
+        self.analysis
+            .to_config(self.eval.bootstrap_resamples, self.seed)?;
+        if let Some(ec) = &self.eval_corpus {
+            if ec.min_event_scenarios > ec.scenarios || !(0.0..=1.0).contains(&ec.event_share) {
+                bail!("config: eval_corpus needs event_share in [0, 1] and min_event_scenarios ≤ scenarios");
+            }
+            ec.synth_config(&self.synth).validate()?;
         }
         self.train.cql.validate()?;
         self.scoring.validate()?;

@@ -101,7 +101,7 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
     let section = config::EvalSection {
         sim_agents: args.sim_agents.clone(),
         batch_size: 64,
-        bootstrap_resamples: 1000,
+        bootstrap_resamples: 2000,
         log_episodes: 0,
         backend: backend_name,
     };
@@ -146,11 +146,13 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
         args.seed,
         backend.name()
     );
+    let analysis =
+        config::AnalysisSection::default().to_config(section.bootstrap_resamples, args.seed)?;
     write_results(
         &args.out,
         &records,
-        &section,
-        args.seed,
+        &eval::Strata::single(),
+        &analysis,
         &published,
         &RunFacts {
             header,

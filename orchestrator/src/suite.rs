@@ -41,8 +41,69 @@ fn git_revision() -> &'static str {
 struct Prepared {
     index: Index,
     events_csv: Option<PathBuf>,
+    /// The strata of the evaluation scenarios.
+    strata: eval::Strata,
     store_dir: PathBuf,
     ds: features::store::Dataset,
+}
+
+/// Generates the separate evaluation corpus and points the index's evaluation set at it;
+/// returns its `events.csv`.
+fn attach_eval_corpus(
+    cfg: &SuiteConfig,
+    paths: &SuitePaths,
+    index: &mut Index,
+) -> anyhow::Result<Option<PathBuf>> {
+    let Some(ec) = &cfg.eval_corpus else {
+        return Ok(None);
+    };
+    if paths.data.is_some() {
+        anyhow::bail!(
+            "config: eval_corpus generates a synthetic evaluation corpus and applies to the built-in \
+             corpus only; remove it to evaluate on the split of --data"
+        );
+    }
+    let dir = synth_stage(&paths.work, &ec.synth_config(&cfg.synth))?;
+    let events_csv = dir.join("events.csv");
+    let table = scoring::events::EventTable::read(&events_csv)?;
+    let events = table.iter().filter(|(_, l)| l.is_event()).count();
+    if events < ec.min_event_scenarios {
+        anyhow::bail!(
+            "the evaluation corpus holds {events} event scenarios, fewer than eval_corpus.min_event_scenarios = {}: \
+             raise eval_corpus.scenarios or event_share",
+            ec.min_event_scenarios
+        );
+    }
+    let ids = table.iter().map(|(id, _)| id.to_string()).collect();
+    index.use_eval_corpus(synth_shards(&dir)?, ids)?;
+    Ok(Some(events_csv))
+}
+
+/// The strata of the evaluation: event / mundane from the generator's labels (weighted by the
+/// training corpus' event share), one stratum on data without labels.
+fn evaluation_strata(
+    train_events: Option<&Path>,
+    eval_events: Option<&Path>,
+) -> anyhow::Result<eval::Strata> {
+    let Some(train_path) = train_events else {
+        return Ok(eval::Strata::single());
+    };
+    let train = scoring::events::EventTable::read(train_path)?;
+    let labelled = match eval_events {
+        Some(p) => scoring::events::EventTable::read(p)?,
+        None => train.clone(),
+    };
+    let source = format!(
+        "the generator's event labels; totals weighted by the training corpus' event share ({:.1} %)",
+        100.0 * train.event_share()
+    );
+    Ok(eval::Strata::from_events(
+        labelled
+            .iter()
+            .map(|(id, l)| (id, l.event.as_str(), l.map_family.as_str())),
+        train.event_share(),
+        &source,
+    ))
 }
 
 fn prepare(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<Prepared> {
@@ -56,7 +117,9 @@ fn prepare(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<Prepared> {
             (synth_shards(&dir)?, Some(dir.join("events.csv")))
         }
     };
-    let index = Index::build(&files, &cfg.split, cfg.seed)?;
+    let mut index = Index::build(&files, &cfg.split, cfg.seed)?;
+    let eval_events = attach_eval_corpus(cfg, paths, &mut index)?;
+    let strata = evaluation_strata(events_csv.as_deref(), eval_events.as_deref())?;
     println!(
         "scenarios: {} ({} train, {} validation, {} evaluation)",
         index.ids.len(),
@@ -68,6 +131,7 @@ fn prepare(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<Prepared> {
     Ok(Prepared {
         index,
         events_csv,
+        strata,
         store_dir,
         ds,
     })
@@ -103,6 +167,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     let Prepared {
         index,
         events_csv,
+        strata,
         store_dir,
         ds,
     } = prepare(cfg, paths)?;
@@ -137,7 +202,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         // Evaluated before, or in parts on a cluster and merged (`merge evaluate`).
         read_records(&eval_root.join(RECORDS))?
     } else {
-        let eval_scenarios = load_scenarios(&index.files, &index.eval)?;
+        let eval_scenarios = load_scenarios(index.eval_files(), &index.eval)?;
         let records = evaluate_all(
             &eval_root,
             &eval_scenarios,
@@ -157,6 +222,34 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         .filter(|(_, s, _)| *s == seeds[0])
         .map(|(name, _, dir)| (name.to_string(), dir.join("curves_loss.png")))
         .collect();
+    let strata_line = if strata.is_stratified() {
+        let counts: Vec<String> = strata
+            .names
+            .iter()
+            .enumerate()
+            .map(|(h, n)| {
+                let k = index
+                    .eval
+                    .iter()
+                    .filter(|id| strata.stratum_of(id) == h)
+                    .count();
+                format!("{k} {n}")
+            })
+            .collect();
+        format!(
+            "\n- evaluation strata: {} scenarios ({}); source: {}{}",
+            index.eval.len(),
+            counts.join(", "),
+            strata.source,
+            if index.eval_files.is_empty() {
+                ""
+            } else {
+                "; a separate evaluation corpus (`eval_corpus` in the config)"
+            }
+        )
+    } else {
+        String::new()
+    };
     let header = format!(
         "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}; backend: {}\n- device: {}; built from git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
         cfg.name,
@@ -174,12 +267,13 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64() / 60.0,
         std::thread::available_parallelism().map_or(1, |n| n.get()),
         work.display(),
-    );
+    ) + &strata_line;
     write_results(
         &paths.results,
         &records,
-        &cfg.eval,
-        cfg.seed,
+        &strata,
+        &cfg.analysis
+            .to_config(cfg.eval.bootstrap_resamples, cfg.seed)?,
         &paths.published,
         &RunFacts { header, curves },
     )?;

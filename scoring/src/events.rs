@@ -96,6 +96,18 @@ impl EventTable {
         self.labels.get(id)
     }
     /// Number of labelled scenarios.
+    /// Every (scenario id, label), in no particular order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &EventLabel)> {
+        self.labels.iter().map(|(id, l)| (id.as_str(), l))
+    }
+    /// Share of labelled scenarios that hold an event (0 when empty).
+    pub fn event_share(&self) -> f64 {
+        if self.labels.is_empty() {
+            return 0.0;
+        }
+        let events = self.labels.values().filter(|l| l.is_event()).count();
+        events as f64 / self.labels.len() as f64
+    }
     pub fn len(&self) -> usize {
         self.labels.len()
     }

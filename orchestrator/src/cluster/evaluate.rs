@@ -142,7 +142,11 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
         of_driver.sort_by(|a, b| a.scenario_id.cmp(&b.scenario_id));
         let out = root.join(folder);
         std::fs::create_dir_all(&out)?;
-        eval::table::write_episodes(&out.join("episodes.csv"), &of_driver)?;
+        eval::table::write_episodes(
+            &out.join("episodes.csv"),
+            &of_driver,
+            &eval::Strata::single(),
+        )?;
         // The rollout logs each part wrote for its own scenarios.
         for (dir, _) in &part_records {
             let from = dir.join(folder);

@@ -29,6 +29,9 @@ pub fn input_files(ctx: &Context) -> anyhow::Result<(Vec<PathBuf>, Option<PathBu
 
 /// The index of the input files and split, built once and cached under `<work>/parts/`.
 pub fn load_index(ctx: &Context) -> anyhow::Result<(Index, Option<PathBuf>)> {
+    if ctx.cfg.eval_corpus.is_some() {
+        bail!("config: eval_corpus (a separate evaluation corpus) is not supported by the sharded stages yet; run it with `run-suite`");
+    }
     let (files, events) = input_files(ctx)?;
     let mut sizes = Vec::with_capacity(files.len());
     for f in &files {

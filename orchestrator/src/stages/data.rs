@@ -93,6 +93,10 @@ pub struct Index {
     pub train: BTreeSet<String>,
     pub validation: BTreeSet<String>,
     pub eval: BTreeSet<String>,
+    /// The files the evaluation scenarios are read from, when not `files` (a separate
+    /// evaluation corpus).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub eval_files: Vec<PathBuf>,
 }
 
 impl Index {
@@ -134,7 +138,36 @@ impl Index {
             train,
             validation,
             eval,
+            eval_files: Vec::new(),
         })
+    }
+
+    /// Evaluates on a separate corpus instead: the split's evaluation scenarios go back to
+    /// training, and the evaluation set becomes every scenario of `files` (ids `ids`).
+    pub fn use_eval_corpus(
+        &mut self,
+        files: Vec<PathBuf>,
+        ids: BTreeSet<String>,
+    ) -> anyhow::Result<()> {
+        if let Some(dup) = ids.iter().find(|id| {
+            self.train.contains(*id) || self.validation.contains(*id) || self.eval.contains(*id)
+        }) {
+            bail!("evaluation corpus scenario {dup} is also in the training corpus");
+        }
+        let moved = std::mem::take(&mut self.eval);
+        self.train.extend(moved);
+        self.eval = ids;
+        self.eval_files = files;
+        Ok(())
+    }
+
+    /// The files the evaluation scenarios live in.
+    pub fn eval_files(&self) -> &[PathBuf] {
+        if self.eval_files.is_empty() {
+            &self.files
+        } else {
+            &self.eval_files
+        }
     }
 
     pub fn key(&self) -> anyhow::Result<String> {

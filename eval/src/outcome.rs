@@ -1,0 +1,108 @@
+//! What is summarised of an episode: the nine published metrics and the at-fault collision
+//! rate, with the denominator rule every table and effect uses.
+//!
+//! Denominators: every rate counts every episode. A failed episode is never a success; an
+//! episode that failed before it could be simulated has no collision, off-road or red-light
+//! flag, and counts as flagged (a failure is never better than a collision), so its rate
+//! never silently drops it; the `failures` column says how many there were. Non-rate
+//! metrics average the episodes where they are defined, and under the `study` protocol the
+//! successful episodes only.
+
+use crate::episode::EpisodeRecord;
+use crate::metrics::{Metric, Protocol};
+
+/// One summarised quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Outcome {
+    /// One of the nine published metrics.
+    Metric(Metric),
+    /// Collisions the SDC is at fault for, % of episodes (`docs/evaluation.md`).
+    AtFaultCollision,
+}
+
+impl Outcome {
+    /// The nine metrics in published order, then the at-fault collision rate.
+    pub const ALL: [Outcome; 10] = [
+        Outcome::Metric(Metric::CollisionRate),
+        Outcome::Metric(Metric::OffroadRate),
+        Outcome::Metric(Metric::SuccessRate),
+        Outcome::Metric(Metric::Progression),
+        Outcome::Metric(Metric::DistToGoal),
+        Outcome::Metric(Metric::RouteAdherence),
+        Outcome::Metric(Metric::MaxJerk),
+        Outcome::Metric(Metric::MaxLatAccel),
+        Outcome::Metric(Metric::RedLightViolation),
+        Outcome::AtFaultCollision,
+    ];
+
+    /// Position in [`Outcome::ALL`].
+    pub fn index(self) -> usize {
+        match self {
+            Self::Metric(m) => m.index(),
+            Self::AtFaultCollision => 9,
+        }
+    }
+
+    /// The column name in `table.csv`, `summary.csv` and `effects.csv`.
+    pub fn column(self) -> &'static str {
+        match self {
+            Self::Metric(m) => m.column(),
+            Self::AtFaultCollision => "at_fault_collision_pct",
+        }
+    }
+
+    /// Parses [`Outcome::column`].
+    pub fn from_column(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|o| o.column() == s)
+    }
+
+    /// A short human label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Metric(m) => m.label(),
+            Self::AtFaultCollision => "At-fault collision (%)",
+        }
+    }
+
+    /// A percentage of episodes (rather than a mean of a value).
+    pub fn is_rate(self) -> bool {
+        match self {
+            Self::Metric(m) => m.is_rate(),
+            Self::AtFaultCollision => true,
+        }
+    }
+
+    /// Whether a lower value is better.
+    pub fn lower_is_better(self) -> bool {
+        match self {
+            Self::Metric(m) => !m.higher_is_better(),
+            Self::AtFaultCollision => true,
+        }
+    }
+
+    /// The episode's value (flags 0/1), `None` where it does not count (see the module docs).
+    pub fn value(self, r: &EpisodeRecord, protocol: Protocol) -> Option<f64> {
+        let unsimulated = r.failure.is_some();
+        match self {
+            Self::Metric(Metric::SuccessRate) => Some(f64::from(u8::from(r.is_success()))),
+            Self::Metric(m) if m.is_rate() => Some(
+                r.value(m)
+                    .filter(|v| v.is_finite())
+                    .unwrap_or(if unsimulated { 1.0 } else { 0.0 }),
+            ),
+            Self::Metric(m) => {
+                if protocol.success_conditional() && !r.is_success() {
+                    return None;
+                }
+                r.value(m).filter(|v| v.is_finite())
+            }
+            Self::AtFaultCollision => match r.value(Metric::CollisionRate) {
+                Some(c) if c > 0.5 => {
+                    Some(f64::from(u8::from(r.collision_at_fault != Some(false))))
+                }
+                Some(_) => Some(0.0),
+                None => Some(if unsimulated { 1.0 } else { 0.0 }),
+            },
+        }
+    }
+}
