@@ -108,6 +108,32 @@ impl Strata {
         }
     }
 
+    /// Critical / mundane strata of evaluation scenarios by a criticality score, with the cut
+    /// fitted on training scenarios only: the `top_share` quantile of `train` (e.g. the top
+    /// decile); the prevalence is the share of training scenarios at or above the cut. One
+    /// stratum when there is no training score.
+    pub fn from_training_cut<'a>(
+        train: &[f64],
+        eval: impl IntoIterator<Item = (&'a str, f64)>,
+        top_share: f64,
+        score_name: &str,
+    ) -> Self {
+        let mut sorted: Vec<f64> = train.iter().copied().filter(|v| v.is_finite()).collect();
+        sorted.sort_by(f64::total_cmp);
+        let Some(cut) = crate::aggregate::quantile(&sorted, 1.0 - top_share) else {
+            return Self::single();
+        };
+        let prevalence = sorted.iter().filter(|&&v| v >= cut).count() as f64 / sorted.len() as f64;
+        let source = format!(
+            "{score_name} of each evaluation scenario against the top-{:.0} % cut {cut:.4} of {} training \
+             scenarios ({:.1} % of them at or above it)",
+            100.0 * top_share,
+            sorted.len(),
+            100.0 * prevalence
+        );
+        Self::from_scores(eval, cut, prevalence, &source)
+    }
+
     /// The stratum of a scenario: its label's, or the last stratum (mundane) when the
     /// scenario is unlabelled; 0 when there is a single stratum.
     pub fn stratum_of(&self, id: &str) -> usize {
@@ -184,6 +210,21 @@ mod tests {
         assert_eq!(
             (one.slots(), one.slot_name(0), one.stratum_of("x")),
             (1, "all", 0)
+        );
+    }
+
+    #[test]
+    fn the_cut_comes_from_training_scores_only() {
+        // Training scores 0.0, 0.1, …, 0.9: the 0.9 quantile is 0.81 (linear), one of ten
+        // training scenarios lies above it.
+        let train: Vec<f64> = (0..10).map(|k| k as f64 / 10.0).collect();
+        let s = Strata::from_training_cut(&train, [("hi", 0.85), ("lo", 0.8)], 0.1, "score");
+        assert_eq!((s.stratum_of("hi"), s.stratum_of("lo")), (0, 1));
+        assert!((s.prevalence[0] - 0.1).abs() < 1e-12);
+        assert!(s.source.contains("10 training scenarios"), "{}", s.source);
+        assert_eq!(
+            Strata::from_training_cut(&[], [("x", 1.0)], 0.1, "s").slots(),
+            1
         );
     }
 

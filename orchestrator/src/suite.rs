@@ -41,8 +41,9 @@ fn git_revision() -> &'static str {
 struct Prepared {
     index: Index,
     events_csv: Option<PathBuf>,
-    /// The strata of the evaluation scenarios.
-    strata: eval::Strata,
+    /// The strata of the evaluation scenarios from the corpus' labels; `None` on data
+    /// without labels (they come from the scores, [`score_strata`]).
+    strata: Option<eval::Strata>,
     store_dir: PathBuf,
     ds: features::store::Dataset,
 }
@@ -80,13 +81,13 @@ fn attach_eval_corpus(
 }
 
 /// The strata of the evaluation: event / mundane from the generator's labels (weighted by the
-/// training corpus' event share), one stratum on data without labels.
+/// training corpus' event share); `None` on data without labels.
 fn evaluation_strata(
     train_events: Option<&Path>,
     eval_events: Option<&Path>,
-) -> anyhow::Result<eval::Strata> {
+) -> anyhow::Result<Option<eval::Strata>> {
     let Some(train_path) = train_events else {
-        return Ok(eval::Strata::single());
+        return Ok(None);
     };
     let train = scoring::events::EventTable::read(train_path)?;
     let labelled = match eval_events {
@@ -97,12 +98,43 @@ fn evaluation_strata(
         "the generator's event labels; totals weighted by the training corpus' event share ({:.1} %)",
         100.0 * train.event_share()
     );
-    Ok(eval::Strata::from_events(
+    Ok(Some(eval::Strata::from_events(
         labelled
             .iter()
             .map(|(id, l)| (id, l.event.as_str(), l.map_family.as_str())),
         train.event_share(),
         &source,
+    )))
+}
+
+/// Share of the training scenarios above the cut that makes an evaluation scenario "critical".
+const CRITICAL_TOP_SHARE: f64 = 0.1;
+
+/// The strata of an evaluation on data without labels: an evaluation scenario is critical
+/// when its heuristic scenario score (CQL-HS, a pure function of its log) reaches the top
+/// decile of the training scenarios' scores; the scorer's cut is fitted on training
+/// scenarios only, and the prevalence is the training share above it.
+fn score_strata(cfg: &SuiteConfig, scores: &Scores, index: &Index) -> anyhow::Result<eval::Strata> {
+    let path = scores.path(scoring::ScoreKind::Heuristic, scoring::Level::Scenario);
+    let (_, train) = scoring::read_scenario_scores(&path, None).with_context(|| {
+        format!(
+            "reading the training scenarios' heuristic scores {}",
+            path.display()
+        )
+    })?;
+    let train: Vec<f64> = train.values().map(|&v| v as f64).collect();
+    let scenarios = load_scenarios(index.eval_files(), &index.eval)?;
+    let mut eval_scores = Vec::with_capacity(scenarios.len());
+    for s in &scenarios {
+        let h = scoring::heuristic::score_scenario(s, &cfg.scoring.heuristic)
+            .with_context(|| format!("scoring evaluation scenario {}", s.id))?;
+        eval_scores.push((s.id.clone(), h.scenario_score));
+    }
+    Ok(eval::Strata::from_training_cut(
+        &train,
+        eval_scores.iter().map(|(id, v)| (id.as_str(), *v)),
+        CRITICAL_TOP_SHARE,
+        "the heuristic scenario score (CQL-HS)",
     ))
 }
 
@@ -183,6 +215,10 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         device,
     );
     let scores = score_stage(&inputs, &[scoring::ScoreKind::Hybrid])?;
+    let strata = match strata {
+        Some(s) => s,
+        None => score_strata(cfg, &scores, &index)?,
+    };
 
     let seeds = cfg.seed_list();
     let runs = train_all(
