@@ -1,10 +1,13 @@
-//! The report's figures, drawn with the `plot` crate from the `all` rows of one
-//! protocol: safety bars (collision and off-road rates with their intervals), safety
-//! versus planning (success rate against progression) and a radar of normalised metrics.
+//! The report's figures, drawn with the `plot` crate: safety bars (collision and off-road
+//! rates of the `all` rows with their intervals, each seed's value as a dot over its
+//! bar), safety versus planning (success rate against progression), a radar of
+//! normalised metrics, and the forest plot of paired effects.
 
 use std::path::Path;
 
-use plot::{Bar, LabelledPoint};
+use plot::{Bar, BarMarks, LabelledPoint};
+
+pub use plot::ForestRow;
 
 use crate::aggregate::{AggregateRow, SeedLabel};
 use crate::error::Result;
@@ -16,16 +19,39 @@ fn all_rows(rows: &[AggregateRow], protocol: Protocol) -> Vec<&AggregateRow> {
         .collect()
 }
 
-fn bar(r: &AggregateRow, m: Metric, label: &str) -> Bar {
+/// The defined values of `m` in the seed rows of `agent` under `protocol`, by seed.
+pub fn seed_values(rows: &[AggregateRow], agent: &str, protocol: Protocol, m: Metric) -> Vec<f64> {
+    let mut seeds: Vec<(u64, f64)> = rows
+        .iter()
+        .filter(|r| r.agent == agent && r.protocol == protocol)
+        .filter_map(|r| match r.seed {
+            SeedLabel::Seed(s) => Some((s, r.metric(m).value?)),
+            SeedLabel::All => None,
+        })
+        .collect();
+    seeds.sort_by_key(|&(s, _)| s);
+    seeds.into_iter().map(|(_, v)| v).collect()
+}
+
+/// The bar of `m` for the `all` row `r`, with the values of its seeds in `rows`.
+fn bar(rows: &[AggregateRow], r: &AggregateRow, m: Metric, label: &str) -> Bar {
     let s = r.metric(m);
     Bar {
         label: label.to_string(),
         value: s.value.unwrap_or(0.0),
         interval: s.interval.map(|i| (i.lo, i.hi)),
+        points: seed_values(rows, &r.agent, r.protocol, m),
     }
 }
 
-/// Collision and off-road rate per agent with interval whiskers.
+/// What the safety bars' dots and whiskers are.
+const SAFETY_MARKS: BarMarks<'static> = BarMarks {
+    points: "one seed",
+    interval: "95 % interval",
+};
+
+/// Collision and off-road rate per agent (the `all` row) with interval whiskers and a
+/// dot per seed, agents as rows named on the left.
 pub fn safety_bars(path: &Path, rows: &[AggregateRow], protocol: Protocol) -> Result<()> {
     let groups: Vec<(String, Vec<Bar>)> = all_rows(rows, protocol)
         .into_iter()
@@ -33,17 +59,18 @@ pub fn safety_bars(path: &Path, rows: &[AggregateRow], protocol: Protocol) -> Re
             (
                 r.agent.clone(),
                 vec![
-                    bar(r, Metric::CollisionRate, "Collision"),
-                    bar(r, Metric::OffroadRate, "Off-road"),
+                    bar(rows, r, Metric::CollisionRate, "Collision"),
+                    bar(rows, r, Metric::OffroadRate, "Off-road"),
                 ],
             )
         })
         .collect();
     plot::grouped_bars(
         path,
-        &format!("Safety ({} protocol, 95 % intervals)", protocol.name()),
+        &format!("Safety ({} protocol)", protocol.name()),
         "rate (%)",
         &groups,
+        &SAFETY_MARKS,
     )?;
     Ok(())
 }
@@ -111,4 +138,85 @@ pub fn radar(path: &Path, rows: &[AggregateRow], protocol: Protocol) -> Result<(
         &series,
     )?;
     Ok(())
+}
+
+/// Forest plot of paired effects: one line per [`ForestRow`] (a dot at Δ, a whisker over
+/// its interval) under a heading per group (e.g. a stratum), a vertical line at Δ = 0,
+/// and each effect written out on the right. The canvas grows taller with the rows.
+pub fn forest_plot(path: &Path, title: &str, x_label: &str, rows: &[ForestRow]) -> Result<()> {
+    plot::forest(path, title, x_label, rows)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aggregate::{Interval, IntervalKind, MetricSummary};
+
+    fn row(agent: &str, seed: SeedLabel, collision: f64) -> AggregateRow {
+        let mut metrics = [MetricSummary::default(); 9];
+        metrics[Metric::CollisionRate.index()] = MetricSummary {
+            value: Some(collision),
+            interval: Some(Interval {
+                lo: collision - 20.0,
+                hi: collision + 20.0,
+            }),
+        };
+        metrics[Metric::OffroadRate.index()].value = Some(collision / 2.0);
+        AggregateRow {
+            agent: agent.into(),
+            protocol: Protocol::Study,
+            seed,
+            episodes: 200,
+            failures: 0,
+            successes: 100,
+            seeds: 1,
+            interval_kind: IntervalKind::Bootstrap,
+            metrics,
+        }
+    }
+
+    /// Two agents: CQL+BC over three seeds, Constant velocity over one.
+    fn rows() -> Vec<AggregateRow> {
+        vec![
+            row("Constant velocity", SeedLabel::Seed(0), 36.0),
+            row("Constant velocity", SeedLabel::All, 36.0),
+            row("CQL+BC", SeedLabel::Seed(2), 70.0),
+            row("CQL+BC", SeedLabel::Seed(0), 20.0),
+            row("CQL+BC", SeedLabel::Seed(1), 44.0),
+            row("CQL+BC", SeedLabel::All, 44.7),
+        ]
+    }
+
+    #[test]
+    fn seed_values_come_from_the_seed_rows_in_seed_order() {
+        let rows = rows();
+        let got = seed_values(&rows, "CQL+BC", Protocol::Study, Metric::CollisionRate);
+        assert_eq!(got, vec![20.0, 44.0, 70.0]);
+        assert!(seed_values(&rows, "CQL+BC", Protocol::Waymax, Metric::CollisionRate).is_empty());
+    }
+
+    #[test]
+    fn safety_bars_and_forest_write_pngs_of_their_size() {
+        let dir = tempfile::tempdir().unwrap();
+        let bars = dir.path().join("bars.png");
+        safety_bars(&bars, &rows(), Protocol::Study).unwrap();
+        let forest = dir.path().join("forest.png");
+        let effects = vec![ForestRow {
+            label: "CQL-E".into(),
+            group: "all".into(),
+            delta: -27.7,
+            lo: -66.5,
+            hi: -4.2,
+        }];
+        forest_plot(&forest, "effects", "Δ collision (pp)", &effects).unwrap();
+        for p in [&bars, &forest] {
+            assert_eq!(plot::png_size(p).unwrap(), plot::SIZE, "{}", p.display());
+            assert!(
+                p.metadata().unwrap().len() > 5000,
+                "{} is blank",
+                p.display()
+            );
+        }
+    }
 }
