@@ -3,7 +3,8 @@
 //! DejaVu font, so figures render identically on any machine with no system fonts
 //! installed.
 //!
-//! Charts over two value axes live in [`xy`] (histogram, lines, scatter);
+//! Charts over two value axes live in [`xy`] (histogram, lines, step curves on one chart
+//! or in panels, scatter);
 //! charts whose vertical axis is a list of named rows live in [`rows`] (grouped bars,
 //! forest plot); the radar in [`radar`](mod@radar). They share one frame ([`frame`]): the
 //! title, a legend strip under it that never covers data, and the axis styling.
@@ -20,7 +21,10 @@ use plotters::style::RGBColor;
 
 pub use radar::radar;
 pub use rows::{forest, grouped_bars, row_chart_size, Bar, BarMarks, ForestRow};
-pub use xy::{histogram, labelled_scatter, lines, Bin, LabelledPoint, Series};
+pub use xy::{
+    histogram, labelled_scatter, lines, panel_grid_size, step_curve_panels, step_curves, Bin,
+    LabelledPoint, Series, StepCurve,
+};
 
 /// Errors while drawing or writing a figure.
 #[derive(Debug, thiserror::Error)]
