@@ -4,10 +4,10 @@
 //! installed.
 //!
 //! Charts over two value axes live in [`xy`] (histogram, lines, step curves on one chart
-//! or in panels, scatter);
-//! charts whose vertical axis is a list of named rows live in [`rows`] (grouped bars,
-//! forest plot); the radar in [`radar`](mod@radar). They share one frame ([`frame`]): the
-//! title, a legend strip under it that never covers data, and the axis styling.
+//! or in panels, scatter); charts whose vertical axis is a list of named rows live in
+//! [`rows`] (grouped bars, forest plot); the radar in [`radar`](mod@radar). They share
+//! one frame (the private `frame` module): the title, a legend strip under it that never
+//! covers data, and the axis styling.
 
 mod frame;
 pub mod radar;

@@ -312,49 +312,64 @@ pub fn grouped_bars(
         names,
         values_column: Vec::new(),
     };
-    let e = draw_err(path);
     row_chart(path, &spec, |root, chart| {
         for g in 1..groups.len() {
             draw_separator(chart, (rows - g * per_group) as f64, path)?;
         }
-        let axis = chart.x_range();
-        let clip = |v: f64| v.clamp(axis.start, axis.end);
-        const THICKNESS: f64 = 0.7;
         for (g, (_, group_bars)) in groups.iter().enumerate() {
             for (k, bar) in group_bars.iter().enumerate() {
                 let y = row_middle(g * per_group + k, rows);
-                let half = THICKNESS / 2.0;
-                if bar.value.is_finite() {
-                    let rect = [(clip(0.0), y - half), (clip(bar.value), y + half)];
-                    chart
-                        .draw_series([Rectangle::new(rect, colour(k).filled())])
-                        .map_err(&e)?;
-                }
-                if let Some(interval) = bar.interval {
-                    draw_interval(root, chart, interval, y, path)?;
-                }
-                let runs: Vec<f64> = bar
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|v| v.is_finite())
-                    .collect();
-                let heights = dot_heights(runs.len(), y, THICKNESS);
-                let dots: Vec<(f64, f64)> = runs
-                    .iter()
-                    .zip(heights)
-                    .map(|(&v, h)| (clip(v), h))
-                    .collect();
-                chart
-                    .draw_series(dots.iter().map(|&d| frame::dot(d)))
-                    .map_err(&e)?;
-                chart
-                    .draw_series(dots.iter().map(|&d| frame::dot_outline(d)))
-                    .map_err(&e)?;
+                draw_bar(root, chart, bar, (y, colour(k)), path)?;
             }
         }
         Ok(())
     })
+}
+
+/// Thickness of a bar, in rows.
+const BAR_THICKNESS: f64 = 0.7;
+
+/// Draws `bar` centred at height `y` in colour `c`: the bar from 0, its whisker, then a
+/// dot per run; everything clipped to the value axis.
+fn draw_bar(
+    root: &Area<'_>,
+    chart: &mut Chart<'_, '_>,
+    bar: &Bar,
+    (y, c): (f64, RGBColor),
+    path: &Path,
+) -> Result<()> {
+    let e = draw_err(path);
+    let axis = chart.x_range();
+    let clip = |v: f64| v.clamp(axis.start, axis.end);
+    if bar.value.is_finite() {
+        let half = BAR_THICKNESS / 2.0;
+        let rect = [(clip(0.0), y - half), (clip(bar.value), y + half)];
+        chart
+            .draw_series([Rectangle::new(rect, c.filled())])
+            .map_err(&e)?;
+    }
+    if let Some(interval) = bar.interval {
+        draw_interval(root, chart, interval, y, path)?;
+    }
+    let runs: Vec<f64> = bar
+        .points
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let heights = dot_heights(runs.len(), y, BAR_THICKNESS);
+    let dots: Vec<(f64, f64)> = runs
+        .iter()
+        .zip(heights)
+        .map(|(&v, h)| (clip(v), h))
+        .collect();
+    chart
+        .draw_series(dots.iter().map(|&d| frame::dot(d)))
+        .map_err(&e)?;
+    chart
+        .draw_series(dots.iter().map(|&d| frame::dot_outline(d)))
+        .map_err(&e)?;
+    Ok(())
 }
 
 /// One row of a forest plot: an effect (e.g. a paired difference Δ = agent − baseline)
