@@ -107,6 +107,8 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
         "config.yaml",
         "safety_bars_study.png",
         "radar_waymax.png",
+        "effects_forest.png",
+        "performance_profile.png",
     ] {
         assert!(res_a.join(f).exists(), "{f} written");
     }

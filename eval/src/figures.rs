@@ -347,25 +347,28 @@ mod tests {
     use crate::aggregate::{Interval, IntervalKind, MetricSummary};
 
     fn row(agent: &str, seed: SeedLabel, collision: f64) -> AggregateRow {
-        let mut metrics = [MetricSummary::default(); 9];
-        metrics[Metric::CollisionRate.index()] = MetricSummary {
+        let mut outcomes = [MetricSummary::default(); 10];
+        outcomes[Metric::CollisionRate.index()] = MetricSummary {
             value: Some(collision),
+            // Wider than the axis on purpose: the drawing must clip it.
             interval: Some(Interval {
                 lo: collision - 20.0,
                 hi: collision + 20.0,
             }),
+            seeds: 1,
         };
-        metrics[Metric::OffroadRate.index()].value = Some(collision / 2.0);
+        outcomes[Metric::OffroadRate.index()].value = Some(collision / 2.0);
         AggregateRow {
             agent: agent.into(),
             protocol: Protocol::Study,
             seed,
+            stratum: crate::strata::ALL_STRATUM.into(),
             episodes: 200,
             failures: 0,
             successes: 100,
             seeds: 1,
-            interval_kind: IntervalKind::Bootstrap,
-            metrics,
+            interval_kind: IntervalKind::Hierarchical,
+            outcomes,
         }
     }
 

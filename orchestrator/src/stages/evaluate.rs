@@ -276,8 +276,71 @@ pub fn write_results(
 }
 
 /// The forest plot of the primary endpoint's paired effects (every stratum) and its
-/// performance profile over seeds.
+/// performance profile over seeds (the whole evaluation).
 fn evidence_figures(out: &Path, an: &eval::Analysis) -> anyhow::Result<Vec<(String, String)>> {
-    let _ = (out, an);
-    Ok(Vec::new())
+    let cfg = &an.config;
+    let Some(pa) = an.protocol(cfg.primary_protocol) else {
+        return Ok(Vec::new());
+    };
+    let o = cfg.primary;
+    let unit = if o.is_rate() { " (pp)" } else { "" };
+    let rows: Vec<eval::figures::ForestRow> = pa
+        .effects
+        .iter()
+        .filter(|e| e.outcome == o)
+        .filter_map(|e| {
+            let (d, iv) = (e.delta.value?, e.delta.interval?);
+            Some(eval::figures::ForestRow {
+                label: e.agent.clone(),
+                group: format!("stratum {}", an.strata.slot_name(e.slot)),
+                delta: d,
+                lo: iv.lo,
+                hi: iv.hi,
+            })
+        })
+        .collect();
+    let mut figures = Vec::new();
+    if !rows.is_empty() {
+        let forest = "effects_forest.png".to_string();
+        eval::figures::forest_plot(
+            &out.join(&forest),
+            &format!(
+                "{} − {}, {} protocol",
+                o.label(),
+                cfg.baseline,
+                cfg.primary_protocol.name()
+            ),
+            &format!("Δ {}{unit}, 95 % hierarchical bootstrap", o.label()),
+            &rows,
+        )?;
+        figures.push((
+            format!("Paired effects against {} (forest plot)", cfg.baseline),
+            forest,
+        ));
+    }
+    let curves: Vec<eval::figures::ProfileCurve> = eval::effects::per_seed_primary(pa, o)
+        .into_iter()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(agent, values)| eval::figures::ProfileCurve { agent, values })
+        .collect();
+    if !curves.is_empty() {
+        let profile = "performance_profile.png".to_string();
+        eval::figures::performance_profile(
+            &out.join(&profile),
+            &format!(
+                "Fraction of runs with {} ≤ x ({} protocol)",
+                o.label(),
+                cfg.primary_protocol.name()
+            ),
+            o.label(),
+            &curves,
+            Some(eval::figures::BandConfig {
+                resamples: cfg.resamples,
+                seed: cfg.seed,
+                level: cfg.level,
+            }),
+        )?;
+        figures.push(("Performance profile over seeds".to_string(), profile));
+    }
+    Ok(figures)
 }
