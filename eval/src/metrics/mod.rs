@@ -6,9 +6,11 @@
 //!   (`study-protocol.md`).
 //!
 //! Both return the nine metrics of the published table per episode ([`MetricValues`]),
-//! episode flags as 0 or 1, plus per-step flags for the rollout logs. Steps 11..=90 are
-//! scored; step 10 is the reset step copied from the log.
+//! episode flags as 0 or 1, plus per-step flags for the rollout logs and whether the SDC
+//! is at fault for its first collision ([`attribution`]). Steps 11..=90 are scored; step
+//! 10 is the reset step copied from the log.
 
+pub mod attribution;
 pub mod kinematics;
 pub mod study;
 pub mod waymax;
@@ -216,11 +218,16 @@ impl StepFlags {
 pub struct ProtocolResult {
     pub values: MetricValues,
     pub steps: StepFlags,
+    /// Whether the SDC is at fault for its first collision ([`attribution`]); `None`
+    /// without a collision.
+    pub collision_at_fault: Option<bool>,
 }
 
 /// What a protocol found in one episode, before it becomes the nine table values.
 pub(crate) struct Findings {
     pub collision: bool,
+    /// The attribution of the first collision (`None` without one).
+    pub collision_at_fault: Option<bool>,
     pub offroad: bool,
     pub red_light: bool,
     pub progression: Option<f64>,
@@ -245,7 +252,11 @@ impl Findings {
         values[Metric::MaxJerk.index()] = kinematics::max_abs_jerk(ep, self.jerk_seed);
         values[Metric::MaxLatAccel.index()] = kinematics::max_abs_lat_accel(ep);
         values[Metric::RedLightViolation.index()] = flag(self.red_light);
-        ProtocolResult { values, steps }
+        ProtocolResult {
+            values,
+            steps,
+            collision_at_fault: self.collision_at_fault,
+        }
     }
 }
 

@@ -13,7 +13,7 @@ use sim::geometry::Box2;
 use sim::metrics::overlap::has_overlap;
 
 use super::kinematics::JerkSeed;
-use super::{speed, xy, EpisodeView, Findings, ProtocolResult, StepFlags};
+use super::{attribution, speed, xy, EpisodeView, Findings, ProtocolResult, StepFlags};
 use crate::geom::{dist, point_segment, unit};
 use crate::grid::GridIndex;
 
@@ -156,6 +156,26 @@ fn match_lane(map: &StudyMap, p: [f64; 2], yaw: f64) -> Option<i64> {
     best.map(|b| b.1)
 }
 
+/// The objects the study counts as colliding with the SDC at `t`: every other object valid
+/// at `t` whose centre is within [`COLLISION_RADIUS_M`] of the SDC's and whose box the
+/// SDC's box overlaps. Empty where the SDC is invalid.
+pub fn sdc_colliders<'a>(ep: &EpisodeView<'a>, t: usize) -> impl Iterator<Item = usize> + 'a {
+    let traj = ep.sim;
+    let sdc = ep.scene.sdc_index();
+    let sdc_state = ep.sdc(t);
+    let sdc_box = traj.box_at(sdc, t);
+    (0..traj.num_objects).filter(move |&o| {
+        let Some(s) = sdc_state else {
+            return false;
+        };
+        if o == sdc || !traj.valid[traj.idx(o, t)] {
+            return false;
+        }
+        let b: Box2 = traj.box_at(o, t);
+        dist(xy(&s), [b.x as f64, b.y as f64]) < COLLISION_RADIUS_M && has_overlap(&sdc_box, &b)
+    })
+}
+
 /// The `study` protocol on one episode.
 pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
     let traj = ep.sim;
@@ -180,13 +200,7 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
     for &(t, s) in &valid_steps {
         let p = xy(&s);
         let sdc_box = traj.box_at(sdc, t);
-        steps.collision[t] = (0..traj.num_objects).any(|o| {
-            if o == sdc || !traj.valid[traj.idx(o, t)] {
-                return false;
-            }
-            let b: Box2 = traj.box_at(o, t);
-            dist(p, [b.x as f64, b.y as f64]) < COLLISION_RADIUS_M && has_overlap(&sdc_box, &b)
-        });
+        steps.collision[t] = sdc_colliders(ep, t).next().is_some();
         // (a) nearest lane point > 5 m, (b) nearest edge/solid-line point < 0.5 m,
         // (c) some corner's nearest lane point > 2.5 m.
         let far_from_lane = !map.lane_within(p, LANE_CENTRE_MAX_M);
@@ -210,6 +224,8 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
         }
     }
     let collision = steps.collision.iter().any(|&b| b);
+    let collision_at_fault =
+        attribution::first_collision_at_fault(ep, &steps.collision, |t| sdc_colliders(ep, t));
     let offroad = steps.offroad.iter().any(|&b| b);
     let red = steps.red_light.iter().any(|&b| b);
 
@@ -236,6 +252,7 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
         .collect();
     Findings {
         collision,
+        collision_at_fault,
         offroad,
         red_light: red,
         progression,

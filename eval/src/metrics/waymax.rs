@@ -8,24 +8,30 @@ use sim::metrics::overlap::{has_overlap_prepared, PreparedBox};
 use sim::metrics::roadgraph::is_offroad;
 
 use super::kinematics::JerkSeed;
-use super::{xy, EpisodeView, Findings, ProtocolResult, StepFlags};
+use super::{attribution, xy, EpisodeView, Findings, ProtocolResult, StepFlags};
 use crate::geom::{dist, project, unit};
 
 /// Distance (m) from the SDC centre to a lane's (or its predecessor's) centreline within
 /// which the SDC occupies that lane for the red-light rule.
 pub const LANE_OCCUPANCY_M: f64 = 2.0;
 
-/// Waymax `overlap` of the SDC at `t`: its box overlaps the box of any other object valid
-/// at `t` (strict separating-axis test).
-pub fn sdc_overlap(ep: &EpisodeView, t: usize) -> bool {
+/// The objects the SDC's box overlaps at `t` under Waymax `overlap`: every other object
+/// valid at `t` whose box it overlaps (strict separating-axis test).
+pub fn sdc_colliders<'a>(ep: &EpisodeView<'a>, t: usize) -> impl Iterator<Item = usize> + 'a {
     let sdc = ep.scene.sdc_index();
     let traj = ep.sim;
     let a = PreparedBox::new(traj.box_at(sdc, t));
-    (0..traj.num_objects).any(|o| {
+    (0..traj.num_objects).filter(move |&o| {
         o != sdc
             && traj.valid[traj.idx(o, t)]
             && has_overlap_prepared(&a, &PreparedBox::new(traj.box_at(o, t)))
     })
+}
+
+/// Waymax `overlap` of the SDC at `t`: its box overlaps the box of any other object valid
+/// at `t`.
+pub fn sdc_overlap(ep: &EpisodeView, t: usize) -> bool {
+    sdc_colliders(ep, t).next().is_some()
 }
 
 /// Waymax `offroad` of the SDC at `t`: a box corner lies on the wrong side of its nearest
@@ -108,6 +114,8 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
         steps.red_light[t] = red_light_crossing(ep, t);
     }
     let collision = steps.collision.iter().any(|&b| b);
+    let collision_at_fault =
+        attribution::first_collision_at_fault(ep, &steps.collision, |t| sdc_colliders(ep, t));
     let offroad = steps.offroad.iter().any(|&b| b);
     let red = steps.red_light.iter().any(|&b| b);
 
@@ -131,6 +139,7 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
         .collect();
     Findings {
         collision,
+        collision_at_fault,
         offroad,
         red_light: red,
         progression,
