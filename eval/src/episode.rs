@@ -86,6 +86,11 @@ pub struct EpisodeRecord {
     /// before simulating has every other metric undefined.
     pub values: MetricValues,
     pub failure: Option<Failure>,
+    /// Whether the SDC is at fault for its first collision under this protocol
+    /// ([`metrics::attribution`]); `None` without a collision or when the episode failed
+    /// before simulating (and in records written before attribution existed).
+    #[serde(default)]
+    pub collision_at_fault: Option<bool>,
 }
 
 impl EpisodeRecord {
@@ -96,6 +101,15 @@ impl EpisodeRecord {
     /// Whether the episode counts as a success (never when it failed).
     pub fn is_success(&self) -> bool {
         self.failure.is_none() && self.value(Metric::SuccessRate) == Some(1.0)
+    }
+    /// The at-fault collision flag: 1 when the SDC collided and is at fault, 0 when it did
+    /// not collide or is not at fault; `None` when the collision flag is undefined, or it
+    /// collided without an attribution (records from before attribution).
+    pub fn at_fault_collision(&self) -> Option<f64> {
+        if self.value(Metric::CollisionRate)? == 0.0 {
+            return Some(0.0);
+        }
+        self.collision_at_fault.map(f64::from)
     }
 }
 
@@ -224,6 +238,7 @@ pub fn evaluate_with(
                                     protocol,
                                     values,
                                     failure: Some(failure.clone()),
+                                    collision_at_fault: None,
                                 }
                             })
                             .collect();
@@ -254,6 +269,7 @@ pub fn evaluate_with(
                                     protocol: *protocol,
                                     values,
                                     failure: failure.clone(),
+                                    collision_at_fault: r.collision_at_fault,
                                 }
                             })
                             .collect();

@@ -85,6 +85,7 @@ pub fn episodes_header() -> Vec<String> {
         .collect();
     h.extend(Metric::ALL.iter().map(|m| m.episode_column().to_string()));
     h.extend(["failed", "failure_step", "failure_reason"].map(String::from));
+    h.push("collision_at_fault".into());
     h
 }
 
@@ -116,6 +117,10 @@ pub fn write_episodes(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
         f.push(csv_field(
             r.failure.as_ref().map_or("", |x| x.reason.as_str()),
         ));
+        f.push(
+            r.collision_at_fault
+                .map_or(String::new(), |b| u8::from(b).to_string()),
+        );
         let _ = writeln!(s, "{}", f.join(","));
     }
     write_file(path, &s)

@@ -32,6 +32,7 @@ fn rec(
         protocol,
         values,
         failure: None,
+        collision_at_fault: (!success).then_some(true),
     }
 }
 
@@ -223,6 +224,15 @@ fn table_has_the_published_columns_then_ours_and_no_nan() {
         ""
     );
     assert!(lines.iter().all(|l| l.len() == lines[0].len()));
+    // The attribution is the last column: 1 at fault, 0 not, empty without a collision.
+    recs[2].collision_at_fault = Some(false);
+    table::write_episodes(&p, &recs).unwrap();
+    let ep = std::fs::read_to_string(&p).unwrap();
+    let at_fault: Vec<String> = ep
+        .lines()
+        .map(|l| parse_csv_line(l).pop().unwrap())
+        .collect();
+    assert_eq!(at_fault, ["collision_at_fault", "1", "", "0", ""]);
 }
 
 #[test]
