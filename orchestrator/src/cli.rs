@@ -24,6 +24,8 @@ pub enum Command {
     Sim(SimCommand),
     /// Generate the synthetic WOMD-format corpus (Scenario TFRecord shards + events.csv).
     Synth(SynthArgs),
+    /// Realism report: the same statistics on a synthetic corpus and on real WOMD files, side by side (table + PNG histograms).
+    Realism(RealismArgs),
     /// The whole pipeline for all eight agents: data → features → scores → training → evaluation → table.
     RunSuite(RunSuiteArgs),
     /// Criticality scores (with their report): runs the pipeline up to scoring for a preset or config.
@@ -179,6 +181,27 @@ pub struct SynthArgs {
     /// A YAML synth config (event mix, families, shard size); --scenarios and --seed override it.
     #[arg(long)]
     pub events: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct RealismArgs {
+    /// Real WOMD files (Scenario or tf.Example; files, folders, globs, `name@N`).
+    #[arg(long, required = true, num_args = 1..)]
+    pub real: Vec<String>,
+    /// Synthetic corpus files to measure; default: generate --scenarios in memory.
+    #[arg(long, num_args = 1..)]
+    pub synth: Option<Vec<String>>,
+    /// Size of the in-memory synthetic corpus.
+    #[arg(long, default_value_t = 500, conflicts_with = "synth")]
+    pub scenarios: usize,
+    #[arg(long, default_value_t = 0, conflicts_with = "synth")]
+    pub seed: u64,
+    /// A YAML synth config for the in-memory corpus (default: the built-in defaults).
+    #[arg(long, conflicts_with = "synth")]
+    pub config: Option<PathBuf>,
+    /// Output folder: report.md, realism.csv, one PNG per histogram.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Args)]

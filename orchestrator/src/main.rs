@@ -9,6 +9,7 @@ mod inspect;
 mod parity;
 mod policy;
 mod progress;
+mod realism;
 mod simcmd;
 mod stages;
 mod suite;
@@ -39,6 +40,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Inspect(args) => inspect::run(&args),
         cli::Command::Sim(cli::SimCommand::CheckGolden(args)) => simcmd::check_golden(&args),
         cli::Command::Synth(args) => synth_cmd(&args),
+        cli::Command::Realism(args) => realism::run(&args),
         cli::Command::RunSuite(args) => run_suite(&args),
         cli::Command::Eval(args) => eval_cmd(&args),
         cli::Command::Score(args) => score_cmd(&args),

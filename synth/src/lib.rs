@@ -23,6 +23,7 @@ pub mod generate;
 pub mod geom;
 pub mod map;
 pub mod parts;
+pub mod realism;
 pub mod record;
 pub mod scene;
 pub mod signals;
