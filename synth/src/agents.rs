@@ -221,6 +221,9 @@ pub struct Agent {
     pub last_lane_change: f64,
     /// Whether discretionary lane changes are allowed.
     pub may_change_lanes: bool,
+    /// Stands still (brakes to a stop and stays) until this simulation time (s): a parked
+    /// or waiting SDC. `NEG_INFINITY` for everyone who drives from the start.
+    pub hold_until_s: f64,
 }
 
 impl Agent {

@@ -174,6 +174,89 @@ impl FamilyMix {
     }
 }
 
+/// How the SDC drives in mundane scenarios (event scenarios stage their own SDC): shares of
+/// the slow behaviours that WOMD's logs are full of and a free-flowing SDC never shows; the
+/// rest cruise at the road's speed. Defaults: calibrated against real WOMD (docs/synth.md,
+/// "Realism report").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SdcMix {
+    /// Share parked in its lane for the whole log (urban streets and intersection
+    /// approaches; on freeways the scenario is congested instead).
+    pub parked: f64,
+    /// Share stopped at the start that pulls away after a delay drawn from
+    /// `depart_after_s` (pick-up / drop-off, a stop sign; urban only, else congested).
+    pub waiting: f64,
+    /// Share in congested traffic: the desired speed of the SDC and of every background
+    /// vehicle is the limit times a factor drawn from `congested_speed_factor`, at shorter gaps.
+    pub congested: f64,
+    /// Range (s after log step 0) of a waiting SDC's departure.
+    pub depart_after_s: [f64; 2],
+    /// Range of the congested desired-speed factor (of the speed limit).
+    pub congested_speed_factor: [f64; 2],
+    /// Share of mundane intersection scenarios whose SDC approach turns green at the start
+    /// (the rest take a uniform signal-cycle offset, so most approach on red).
+    pub intersection_green: f64,
+}
+
+impl Default for SdcMix {
+    fn default() -> Self {
+        Self {
+            parked: 0.15,
+            waiting: 0.25,
+            congested: 0.35,
+            depart_after_s: [1.0, 8.0],
+            congested_speed_factor: [0.08, 0.35],
+            intersection_green: 0.2,
+        }
+    }
+}
+
+impl SdcMix {
+    /// Every SDC cruises (the generator before calibration, except for its random draws).
+    pub fn cruise_only() -> Self {
+        Self {
+            parked: 0.0,
+            waiting: 0.0,
+            congested: 0.0,
+            intersection_green: 0.5,
+            ..Self::default()
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let err = |reason: String| {
+            Err(SynthError::Config {
+                field: "sdc",
+                reason,
+            })
+        };
+        for (name, p) in [
+            ("parked", self.parked),
+            ("waiting", self.waiting),
+            ("congested", self.congested),
+            ("intersection_green", self.intersection_green),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return err(format!("{name} is {p}, outside [0, 1]"));
+            }
+        }
+        let total = self.parked + self.waiting + self.congested;
+        if total > 1.0 + 1e-9 {
+            return err(format!("parked + waiting + congested = {total} > 1"));
+        }
+        for (name, [lo, hi], min) in [
+            ("depart_after_s", self.depart_after_s, 0.0),
+            ("congested_speed_factor", self.congested_speed_factor, 0.01),
+        ] {
+            if !(lo.is_finite() && hi.is_finite() && lo >= min && lo < hi) {
+                return err(format!("{name} [{lo}, {hi}] must satisfy {min} <= lo < hi"));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Everything that determines a synthetic corpus; two runs with equal configs write identical bytes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -188,6 +271,8 @@ pub struct SynthConfig {
     pub events: EventMix,
     /// Relative weights of the map families.
     pub families: FamilyMix,
+    /// How the SDC drives in mundane scenarios.
+    pub sdc: SdcMix,
     /// Attempts per scenario before generation fails (each rejected expert log costs one).
     pub max_attempts: usize,
 }
@@ -200,6 +285,7 @@ impl Default for SynthConfig {
             shard_size: 250,
             events: EventMix::default(),
             families: FamilyMix::default(),
+            sdc: SdcMix::default(),
             max_attempts: 64,
         }
     }
@@ -263,6 +349,7 @@ impl SynthConfig {
                 });
             }
         }
+        self.sdc.validate()?;
         if self.events.probability(Event::None) > 0.0
             && Family::ALL.iter().all(|f| self.families.weight(*f) <= 0.0)
         {

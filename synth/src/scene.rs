@@ -2,7 +2,7 @@
 //! background traffic, parked cars, cyclists and pedestrians, and set up spawners.
 
 use crate::agents::{Agent, AgentKind, Idm, Lateral, Route, Script};
-use crate::config::{Event, Family};
+use crate::config::{Event, Family, SdcMix};
 use crate::geom::{Path, Pose};
 use crate::map::{self, LaneKind, RoadMap};
 use crate::world::{extend_route, Spawner, World};
@@ -22,6 +22,61 @@ pub struct Staged {
 
 /// Why an attempt was abandoned before or after simulation.
 pub type Reject = String;
+
+/// How the SDC of a mundane scenario drives ([`SdcMix`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SdcMode {
+    /// At the road's speed (the traffic's free flow).
+    Cruise,
+    /// Stands in its lane for the whole log.
+    Parked,
+    /// Stands until `depart_s` (log time), then drives off.
+    Waiting { depart_s: f64 },
+    /// Everyone's desired speed is the limit times `factor`.
+    Congested { factor: f64 },
+}
+
+impl SdcMode {
+    /// Draws the mode of a mundane scenario; parked and waiting SDCs exist only on urban
+    /// roads (a freeway SDC that drew one is congested instead).
+    pub fn draw(mix: &SdcMix, urban: bool, rng: &mut ChaCha8Rng) -> Self {
+        let u: f64 = rng.gen();
+        let [f_lo, f_hi] = mix.congested_speed_factor;
+        let congested = |rng: &mut ChaCha8Rng| SdcMode::Congested {
+            factor: rng.gen_range(f_lo..f_hi),
+        };
+        if u < mix.parked + mix.waiting && !urban {
+            return congested(rng);
+        }
+        if u < mix.parked {
+            SdcMode::Parked
+        } else if u < mix.parked + mix.waiting {
+            let [lo, hi] = mix.depart_after_s;
+            SdcMode::Waiting {
+                depart_s: rng.gen_range(lo..hi),
+            }
+        } else if u < mix.parked + mix.waiting + mix.congested {
+            congested(rng)
+        } else {
+            SdcMode::Cruise
+        }
+    }
+    /// Factor on every vehicle's desired speed.
+    pub fn speed_factor(self) -> f64 {
+        match self {
+            SdcMode::Congested { factor } => factor,
+            _ => 1.0,
+        }
+    }
+    /// Simulation time until which the SDC stands.
+    fn hold_until_s(self) -> f64 {
+        match self {
+            SdcMode::Parked => f64::INFINITY,
+            SdcMode::Waiting { depart_s } => depart_s,
+            _ => f64::NEG_INFINITY,
+        }
+    }
+}
 
 /// Keeps background vehicles off lane intervals (lane, lo, hi) in lane arc length.
 #[derive(Default)]
@@ -153,12 +208,25 @@ fn route_through(map: &RoadMap, lane: usize, movement: i32) -> Option<Route> {
     Some(Route::new(map, lanes))
 }
 
-/// Stages one scenario attempt.
-pub fn stage(family: Family, event: Event, rng: &mut ChaCha8Rng) -> Result<Staged, Reject> {
+/// Stages one scenario attempt; `sdc_mix` decides how the SDC of a mundane scenario drives.
+pub fn stage(
+    family: Family,
+    event: Event,
+    sdc_mix: &SdcMix,
+    rng: &mut ChaCha8Rng,
+) -> Result<Staged, Reject> {
     let mut map = build_map(family, rng);
     let mut agents: Vec<Agent> = Vec::new();
     let mut reserved = Reserved::default();
     let gap_mean = rng.gen_range(8.0..60.0);
+    let mode = if event == Event::None {
+        let urban = family == Family::Intersection
+            || (family != Family::Merge && map.corridors.first().is_some_and(|c| c.urban));
+        SdcMode::draw(sdc_mix, urban, rng)
+    } else {
+        SdcMode::Cruise
+    };
+    let speed_factor = mode.speed_factor();
 
     // --- The SDC.
     let needs_neighbour = matches!(event, Event::CutIn | Event::StalledVehicle);
@@ -247,8 +315,11 @@ pub fn stage(family: Family, event: Event, rng: &mut ChaCha8Rng) -> Result<Stage
             rng.gen_range(60.0..100.0),
         )
     };
-    // Mundane intersections: half the time the SDC's approach is green (WOMD's SDC mostly moves).
-    if family == Family::Intersection && event == Event::None && rng.gen_bool(0.5) {
+    // Mundane intersections: a share start with the SDC's approach turning green.
+    if family == Family::Intersection
+        && event == Event::None
+        && rng.gen_bool(sdc_mix.intersection_green)
+    {
         if let (Some(plan), Some(head)) =
             (map.signals.as_mut(), map.lanes[sdc_route.lanes[1]].signal)
         {
@@ -256,7 +327,10 @@ pub fn stage(family: Family, event: Event, rng: &mut ChaCha8Rng) -> Result<Stage
             plan.offset_s = plan.offset_for_green_start(head.approach, start);
         }
     }
-    let mut sdc_v = limit * rng.gen_range(0.75..0.95);
+    let mut sdc_v = match mode {
+        SdcMode::Parked | SdcMode::Waiting { .. } => 0.0,
+        _ => limit * speed_factor * rng.gen_range(0.75..0.95),
+    };
     if let (Some(plan), Some(head)) = (
         map.signals.as_ref(),
         sdc_route.lanes.get(1).and_then(|&c| map.lanes[c].signal),
@@ -268,7 +342,9 @@ pub fn stage(family: Family, event: Event, rng: &mut ChaCha8Rng) -> Result<Stage
         }
     }
     let sdc = 0usize;
-    agents.push(sdc_agent(rng, sdc_route.clone(), sdc_s, sdc_v, limit));
+    let mut driver = sdc_agent(rng, sdc_route.clone(), sdc_s, sdc_v, limit * speed_factor);
+    driver.hold_until_s = mode.hold_until_s();
+    agents.push(driver);
     reserved.add_route(
         &sdc_route,
         sdc_s - 12.0 - 0.8 * sdc_v,
@@ -595,7 +671,8 @@ pub fn stage(family: Family, event: Event, rng: &mut ChaCha8Rng) -> Result<Stage
         });
         while rear > 3.0 {
             let route = extend_route(&map, l, rng);
-            let proto = background_vehicle(rng, &map, route, rear, 0.0);
+            let mut proto = background_vehicle(rng, &map, route, rear, 0.0);
+            proto.idm.v0 *= speed_factor;
             let gap = proto.idm.min_gap_m + rng.gen_range(0.0..2.0) * gap_mean;
             let half = proto.length / 2.0;
             let s = rear - gap - half;
@@ -654,15 +731,35 @@ pub fn stage(family: Family, event: Event, rng: &mut ChaCha8Rng) -> Result<Stage
         event,
     );
 
+    if agents[sdc].hold_until_s > t0 {
+        slow_down_behind(&mut agents, sdc);
+    }
     let world_rng = ChaCha8Rng::seed_from_u64(rng.gen());
     let mut world = World::new(map, agents, sdc, world_rng, -WARMUP_STEPS);
     world.spawners = spawners;
     world.make_vehicle = background_vehicle;
+    world.desired_speed_factor = speed_factor;
     Ok(Staged {
         world,
         event,
         event_agent,
     })
+}
+
+/// Vehicles placed upstream of a standing SDC on its lane start no faster than they can stop
+/// behind it comfortably (1.5 m/s², 4 m short).
+fn slow_down_behind(agents: &mut [Agent], sdc: usize) {
+    let (lane, s_sdc, half) = {
+        let a = &agents[sdc];
+        (a.route.lanes[0], a.s, a.length / 2.0)
+    };
+    for (i, a) in agents.iter_mut().enumerate() {
+        if i == sdc || a.fixed.is_some() || a.route.lanes[0] != lane || a.s >= s_sdc {
+            continue;
+        }
+        let gap = s_sdc - a.s - half - a.length / 2.0;
+        a.v = a.v.min((2.0 * 1.5 * (gap - 4.0).max(0.0)).sqrt());
+    }
 }
 
 fn is_right_a(map: &RoadMap, l: usize) -> bool {
@@ -685,16 +782,22 @@ fn add_vulnerable_users(
 ) {
     let corridors = map.corridors.clone();
     for c in corridors.iter().filter(|c| c.urban) {
-        // Parked cars just outside the edges (off-road, as in WOMD), 50 % of streets.
-        if family != Family::Intersection && rng.gen_bool(0.5) {
+        // Parked cars just outside the edges (off-road, as in WOMD), 85 % of streets; on an
+        // intersection arm (its reference starts at the stop line) clear of the crosswalk.
+        if rng.gen_bool(0.85) {
+            let first = if family == Family::Intersection {
+                12.0
+            } else {
+                5.0
+            };
             for (edge, side) in [(c.right_edge, -1.0), (c.left_edge, 1.0)] {
-                let mut s = rng.gen_range(5.0..30.0);
+                let mut s = first + rng.gen_range(0.0..25.0);
                 while s < c.reference.length() - 10.0 {
                     let (l, w, h) = car_size(rng);
                     let (rp, _) = c.reference.eval(s);
                     let (x, y) = rp.offset(0.0, edge + side * 1.15);
                     let near_crossing = crossing.is_some_and(|p| (p.x - x).hypot(p.y - y) < 6.0);
-                    if rng.gen_bool(0.6) && !near_crossing {
+                    if rng.gen_bool(0.8) && !near_crossing {
                         let heading = if side < 0.0 {
                             rp.h
                         } else {
@@ -718,7 +821,7 @@ fn add_vulnerable_users(
                         a.fixed = Some(Pose::new(x, y, crate::geom::wrap(heading)));
                         agents.push(a);
                     }
-                    s += l + rng.gen_range(1.5..12.0);
+                    s += l + rng.gen_range(1.0..6.0);
                 }
             }
         }
@@ -774,7 +877,7 @@ fn add_vulnerable_users(
     if walks.is_empty() {
         return;
     }
-    let count = rng.gen_range(0..=8usize);
+    let count = rng.gen_range(2..=16usize);
     let mut placed: Vec<(usize, f64)> = Vec::new();
     for _ in 0..count {
         let l = walks[rng.gen_range(0..walks.len())];

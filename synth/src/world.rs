@@ -73,6 +73,8 @@ pub struct World {
     pub rng: ChaCha8Rng,
     pub spawners: Vec<Spawner>,
     pub make_vehicle: MakeVehicle,
+    /// Factor on the desired speed of every vehicle `make_vehicle` spawns (congestion; 1 = free flow).
+    pub desired_speed_factor: f64,
     snaps: Vec<Snap>,
     /// Whether `snaps` describes the current state.
     fresh: bool,
@@ -97,6 +99,7 @@ impl World {
             rng,
             spawners: Vec::new(),
             make_vehicle: |_, _, r, s, v| Agent::vehicle(r, s, v),
+            desired_speed_factor: 1.0,
             snaps: Vec::new(),
             fresh: false,
             busy_approaches: [false; 4],
@@ -261,7 +264,7 @@ impl World {
                 continue;
             }
             let route = extend_route(&self.map, sp.lane, &mut self.rng);
-            let v0 = self.map.lanes[sp.lane].speed_limit();
+            let v0 = self.map.lanes[sp.lane].speed_limit() * self.desired_speed_factor;
             let v = match nearest {
                 Some((s, v_ahead)) if s < 15.0 + 1.5 * v0 => {
                     if s < 12.0 + 1.2 * v_ahead {
@@ -272,6 +275,8 @@ impl World {
                 _ => v0 * 0.9,
             };
             let mut agent = (self.make_vehicle)(&mut self.rng, &self.map, route, 0.0, v);
+            agent.idm.v0 *= self.desired_speed_factor;
+            agent.v = agent.v.min(agent.idm.v0);
             agent.s = agent.length / 2.0;
             self.agents.push(agent);
         }
@@ -283,6 +288,10 @@ impl World {
         let step = self.step;
         let me = &self.agents[i];
         let mut out = Decision::default();
+        if t < me.hold_until_s {
+            out.accel = (-me.v / DT_S).max(-me.idm.max_decel);
+            return out;
+        }
 
         // Scripts that fire on conditions.
         let mut blind_to: Option<usize> = None;
@@ -919,6 +928,7 @@ impl Agent {
             fired_at: None,
             last_lane_change: -100.0,
             may_change_lanes: true,
+            hold_until_s: f64::NEG_INFINITY,
         }
     }
 }
