@@ -23,13 +23,14 @@ pub mod generate;
 pub mod geom;
 pub mod map;
 pub mod parts;
+pub mod realism;
 pub mod record;
 pub mod scene;
 pub mod signals;
 pub mod stats;
 pub mod world;
 
-pub use config::{Event, EventMix, Family, FamilyMix, SynthConfig};
+pub use config::{Event, EventMix, Family, FamilyMix, SdcMix, SynthConfig};
 pub use error::{Result, SynthError};
 pub use generate::{
     generate, generate_scenario, scenario_id, shard_name, GeneratedScenario, Progress,
