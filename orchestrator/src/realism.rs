@@ -79,7 +79,7 @@ fn plot(dir: &Path, h: &SideBySide) -> anyhow::Result<()> {
             let bar = |label: &str, value| plot::Bar {
                 label: label.into(),
                 value,
-                interval: None,
+                ..plot::Bar::default()
             };
             (
                 format!("{}–{}", e[0], e[1]),
@@ -92,6 +92,10 @@ fn plot(dir: &Path, h: &SideBySide) -> anyhow::Result<()> {
         &format!("{} [{}]", h.title, h.x_label),
         "share",
         &groups,
+        &plot::BarMarks {
+            points: "",
+            interval: "",
+        },
     )?;
     Ok(())
 }
