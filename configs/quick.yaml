@@ -46,6 +46,8 @@ eval:
   batch_size: 64
   bootstrap_resamples: 2000
   log_episodes: 2
+  # The same agents again with IDM traffic (rear-end exposure under log replay).
+  sensitivity_sim_agents: idm
 # The evaluation corpus: 400 scenarios generated from their own seed with half of them
 # holding an event, so the long-tail stratum has ~200 episodes per seed; totals are weighted
 # back to the training corpus' event share. The split's evaluation share then trains.

@@ -206,11 +206,7 @@ pub fn effects_markdown(an: &Analysis, published: &[PublishedRow]) -> String {
     for slot in 0..an.strata.slots() {
         let _ = writeln!(s, "### Stratum `{}`\n", an.strata.slot_name(slot));
         s.push_str("| agent | Δ [95 % CI] | p (sign-flip) | p (Holm) | P(better) | MDE | verdict | published Δ |\n|---|---|---|---|---|---|---|---|\n");
-        for e in pa
-            .effects
-            .iter()
-            .filter(|e| e.outcome == o && e.slot == slot)
-        {
+        for e in pa.effects_of(o, slot) {
             let v = verdict(e, cfg.alpha);
             let below = match (e.delta.value, e.mde) {
                 (Some(d), Some(m)) if d.abs() < m && v == Verdict::NotResolved => " (|Δ| < MDE)",
@@ -314,11 +310,7 @@ pub fn findings_markdown(an: &Analysis) -> String {
     for slot in 0..an.strata.slots() {
         let _ = writeln!(s, "**Stratum `{}`**\n", an.strata.slot_name(slot));
         s.push_str("1. Curated sampling cuts collisions against CQL+BC:\n");
-        for e in pa
-            .effects
-            .iter()
-            .filter(|e| e.outcome == o && e.slot == slot)
-        {
+        for e in pa.effects_of(o, slot) {
             let v = verdict(e, cfg.alpha);
             let said = match v {
                 Verdict::Better => "**supported**".to_string(),

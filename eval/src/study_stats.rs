@@ -610,6 +610,13 @@ impl ProtocolAnalysis {
         self.summaries[a][o.index()].get(slot)
     }
 
+    /// The effects of one outcome in one slot, in the compared agents' order.
+    pub fn effects_of(&self, o: Outcome, slot: usize) -> impl Iterator<Item = &Effect> {
+        self.effects
+            .iter()
+            .filter(move |e| e.outcome == o && e.slot == slot)
+    }
+
     /// The effect of an agent's outcome in a slot.
     pub fn effect(&self, agent: &str, o: Outcome, slot: usize) -> Option<&Effect> {
         self.effects
@@ -860,6 +867,43 @@ mod tests {
         let wilson = s.per_seed[0].1.interval.unwrap();
         assert_eq!(wilson.lo, 0.0);
         assert!(wilson.hi > 5.0 && wilson.hi < 10.0, "{wilson:?}");
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// Every interval of a rate (agent rows, seed rows, strata, totals) stays in [0, 100],
+        /// whatever the flags; a seed's Wilson interval holds its rate.
+        #[test]
+        fn rate_intervals_never_leave_0_100(
+            flags in proptest::collection::vec(proptest::bool::ANY, 3 * 8),
+            share in 0.0f64..1.0,
+        ) {
+            let mut recs = Vec::new();
+            for seed in 0..3u64 {
+                for j in 0..8usize {
+                    recs.push(rec("A", seed, &format!("s{j}"), flags[seed as usize * 8 + j], 1.0));
+                }
+            }
+            // Two event scenarios, the other six unlabelled (mundane).
+            let strata = Strata::from_events([("s0", "cut_in", ""), ("s1", "cut_in", "")], share, "t");
+            let cfg = AnalysisConfig { resamples: 200, ..AnalysisConfig::default() };
+            for st in [Strata::single(), strata] {
+                let an = analyse_protocol(&recs, Protocol::Waymax, &st, &cfg);
+                for o in Outcome::ALL.into_iter().filter(|o| o.is_rate()) {
+                    for slot in 0..st.slots() {
+                        let s = an.summary("A", o, slot).unwrap();
+                        if let Some(iv) = s.mean.interval {
+                            proptest::prop_assert!(0.0 <= iv.lo && iv.hi <= 100.0, "{iv:?}");
+                        }
+                        for (_, e) in &s.per_seed {
+                            let (v, iv) = (e.value.unwrap(), e.interval.unwrap());
+                            proptest::prop_assert!(0.0 <= iv.lo && iv.hi <= 100.0, "{iv:?}");
+                            proptest::prop_assert!(iv.lo <= v + 1e-9 && v <= iv.hi + 1e-9, "{v} {iv:?}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]

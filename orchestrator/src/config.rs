@@ -40,6 +40,10 @@ pub struct EvalSection {
     pub bootstrap_resamples: usize,
     /// Episodes (the first ones by sorted id) written as MCAP rollout logs and filmstrips.
     pub log_episodes: usize,
+    /// A second evaluation of the same agents with the other objects driven this way
+    /// (`idm` or `log_replay`), reported as a sensitivity run beside the main one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity_sim_agents: Option<String>,
     /// Who steps the episodes: `native` (default) or `waymax` (the real Waymax, embedded).
     #[serde(default = "native_backend", skip_serializing_if = "is_native")]
     pub backend: String,
@@ -219,6 +223,14 @@ impl SuiteConfig {
                 self.eval.sim_agents
             );
         }
+        if let Some(other) = &self.eval.sensitivity_sim_agents {
+            if !["log_replay", "idm"].contains(&other.as_str()) || *other == self.eval.sim_agents {
+                bail!(
+                    "config: eval.sensitivity_sim_agents must be log_replay or idm and differ from eval.sim_agents ({}), not {other}",
+                    self.eval.sim_agents
+                );
+            }
+        }
         if !crate::backend::BACKENDS.contains(&self.eval.backend.as_str()) {
             bail!(
                 "config: eval.backend must be {}, not {}",
@@ -307,5 +319,51 @@ mod tests {
             err.contains("eval.backend") && err.contains("native or waymax"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn analysis_and_sensitivity_settings_are_checked() {
+        let mut cfg = tiny();
+        let a = cfg.analysis.to_config(2000, 0).unwrap();
+        assert_eq!(a.baseline, "CQL+BC");
+        assert_eq!(a.compared.len(), 6, "the six curated agents");
+        assert!(!a.compared.iter().any(|x| x == "CQL" || x == "CQL+BC"));
+        cfg.analysis.primary_endpoint = "collisions".into();
+        let err = cfg.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("collisions")
+                && err.contains("collision_rate_pct")
+                && err.contains("at_fault_collision_pct"),
+            "{err}"
+        );
+        let mut cfg = tiny();
+        cfg.eval.sensitivity_sim_agents = Some("log_replay".into());
+        assert!(cfg.validate().unwrap_err().to_string().contains("differ"));
+        cfg.eval.sensitivity_sim_agents = Some("idm".into());
+        cfg.validate().unwrap();
+        // Naming a sensitivity run leaves the main evaluation's stage key alone.
+        let runs = Vec::new();
+        let key = |c: &SuiteConfig| {
+            crate::stages::evaluate::eval_stage(Path::new("w"), "s", c, &runs, "native").unwrap()
+        };
+        assert_eq!(key(&cfg), key(&tiny()));
+    }
+
+    #[test]
+    fn an_eval_corpus_scales_the_event_mix_to_its_share() {
+        let cfg = tiny();
+        let ec = cfg
+            .eval_corpus
+            .clone()
+            .expect("tiny has an evaluation corpus");
+        let s = ec.synth_config(&cfg.synth);
+        assert!((s.events.total() - ec.event_share).abs() < 1e-9);
+        assert_eq!((s.scenarios, s.seed), (ec.scenarios, ec.seed));
+        let mut bad = cfg.clone();
+        bad.eval_corpus = Some(EvalCorpusConfig {
+            min_event_scenarios: ec.scenarios + 1,
+            ..ec
+        });
+        assert!(bad.validate().is_err());
     }
 }

@@ -105,6 +105,7 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
         batch_size: 64,
         bootstrap_resamples: 2000,
         log_episodes: 0,
+        sensitivity_sim_agents: None,
         backend: backend_name,
     };
     backend::record(&args.out, backend.as_ref())?;
@@ -159,6 +160,7 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
         &RunFacts {
             header,
             curves: Vec::new(),
+            sections: Vec::new(),
         },
     )?;
     println!("results in {}", args.out.display());
@@ -166,17 +168,7 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn synth_cmd(args: &cli::SynthArgs) -> anyhow::Result<ExitCode> {
-    let mut cfg = match &args.events {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            synth::SynthConfig::from_yaml_str(&text, path)?
-        }
-        None => synth::SynthConfig::default(),
-    };
-    cfg.scenarios = args.scenarios;
-    cfg.seed = args.seed;
-    cfg.validate()?;
+    let cfg = stages::data::synth_config(args.events.as_deref(), args.scenarios, args.seed)?;
     let summary = stages::data::generate(&cfg, &args.out)?;
     println!("{}", synth::report(&summary));
     std::fs::write(args.out.join("config.yaml"), serde_yaml::to_string(&cfg)?)?;

@@ -34,16 +34,7 @@ fn synthetic(args: &RealismArgs) -> anyhow::Result<(String, Vec<ScenarioStats>)>
         let (paths, stats) = measure_files(files, "synthetic")?;
         return Ok((format!("{} file(s): {}", paths.len(), list(&paths)), stats));
     }
-    let mut cfg = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            synth::SynthConfig::from_yaml_str(&text, path)?
-        }
-        None => synth::SynthConfig::default(),
-    };
-    cfg.scenarios = args.scenarios;
-    cfg.seed = args.seed;
+    let cfg = crate::stages::data::synth_config(args.config.as_deref(), args.scenarios, args.seed)?;
     let what = format!(
         "{} scenarios generated in memory, seed {}, config {}",
         cfg.scenarios,

@@ -233,11 +233,12 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     )?;
 
     let keep = logged_ids(&index.eval, cfg.eval.log_episodes);
-    let (eval_key, eval_root) = eval_stage(work, &store_key, cfg, &runs, backend.name())?;
-    let records = if is_done(&eval_root, &eval_key) {
-        // Evaluated before, or in parts on a cluster and merged (`merge evaluate`).
-        read_records(&eval_root.join(RECORDS))?
-    } else {
+    let mut evaluate = |cfg: &SuiteConfig| -> anyhow::Result<Vec<eval::EpisodeRecord>> {
+        let (eval_key, eval_root) = eval_stage(work, &store_key, cfg, &runs, backend.name())?;
+        if is_done(&eval_root, &eval_key) {
+            // Evaluated before, or in parts on a cluster and merged (`merge evaluate`).
+            return read_records(&eval_root.join(RECORDS));
+        }
         let eval_scenarios = load_scenarios(index.eval_files(), &index.eval)?;
         let records = evaluate_all(
             &eval_root,
@@ -250,8 +251,48 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         )?;
         write_records(&eval_root.join(RECORDS), &records)?;
         mark_done(&eval_root, &eval_key, &cfg.eval)?;
-        records
+        Ok(records)
     };
+    let records = evaluate(cfg)?;
+    let analysis = cfg
+        .analysis
+        .to_config(cfg.eval.bootstrap_resamples, cfg.seed)?;
+    // The same agents with the other objects driven otherwise: its own results folder, and its
+    // primary effects in the main report.
+    let mut sections = Vec::new();
+    if let Some(sim_agents) = &cfg.eval.sensitivity_sim_agents {
+        let mut other = cfg.clone();
+        other.eval.sim_agents = sim_agents.clone();
+        other.eval.sensitivity_sim_agents = None;
+        let recs = evaluate(&other)?;
+        let folder = format!("sensitivity-{sim_agents}");
+        let published_rows = eval::table::read_published(&paths.published)?;
+        let an = eval::Analysis::run(&recs, &strata, &analysis);
+        sections.push((
+            format!("Sensitivity: sim agents `{sim_agents}`"),
+            format!(
+                "The same trained agents on the same scenarios with the other objects driven by `{sim_agents}` \
+                 instead of `{}`; full results in [`{folder}/report.md`]({folder}/report.md).\n\n{}",
+                cfg.eval.sim_agents,
+                eval::effects::effects_markdown(&an, &published_rows)
+            ),
+        ));
+        write_results(
+            &paths.results.join(&folder),
+            &recs,
+            &strata,
+            &analysis,
+            &paths.published,
+            &RunFacts {
+                header: format!(
+                    "# Results: run `{}`, sensitivity with sim agents `{sim_agents}`\n\n- the agents, scenarios and strata of `../report.md`",
+                    cfg.name
+                ),
+                curves: Vec::new(),
+                sections: Vec::new(),
+            },
+        )?;
+    }
 
     let curves = runs
         .iter()
@@ -308,10 +349,13 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         &paths.results,
         &records,
         &strata,
-        &cfg.analysis
-            .to_config(cfg.eval.bootstrap_resamples, cfg.seed)?,
+        &analysis,
         &paths.published,
-        &RunFacts { header, curves },
+        &RunFacts {
+            header,
+            curves,
+            sections,
+        },
     )?;
     std::fs::write(
         paths.results.join("config.yaml"),

@@ -30,6 +30,27 @@ pub fn synth_stage(root: &Path, cfg: &synth::SynthConfig) -> anyhow::Result<Path
     Ok(dir)
 }
 
+/// A generator config: the YAML at `path` (the defaults without one) for `scenarios`
+/// scenarios from `seed`.
+pub fn synth_config(
+    path: Option<&Path>,
+    scenarios: usize,
+    seed: u64,
+) -> anyhow::Result<synth::SynthConfig> {
+    let mut cfg = match path {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            synth::SynthConfig::from_yaml_str(&text, path)?
+        }
+        None => synth::SynthConfig::default(),
+    };
+    cfg.scenarios = scenarios;
+    cfg.seed = seed;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
 /// Runs the generator with a progress bar.
 pub fn generate(cfg: &synth::SynthConfig, dir: &Path) -> anyhow::Result<synth::SynthSummary> {
     let pb = progress::bar("synth", cfg.scenarios as u64);

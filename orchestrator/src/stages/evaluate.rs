@@ -29,7 +29,12 @@ pub fn eval_stage(
     runs: &[TrainedRun],
     backend: &str,
 ) -> anyhow::Result<(String, PathBuf)> {
-    let (eval, train) = (json(&cfg.eval)?, json(&cfg.train)?);
+    // The sensitivity run is a stage of its own; naming it does not change this one's key.
+    let section = EvalSection {
+        sensitivity_sim_agents: None,
+        ..cfg.eval.clone()
+    };
+    let (eval, train) = (json(&section)?, json(&cfg.train)?);
     let root = work.join(format!(
         "eval-{}",
         &stable_hash(&[store_key, &eval, &train])[..12]
@@ -196,6 +201,8 @@ pub struct RunFacts {
     pub header: String,
     /// (agent, training-curves PNG) per agent, first seed.
     pub curves: Vec<(String, PathBuf)>,
+    /// Sections (title, markdown) after the paired effects.
+    pub sections: Vec<(String, String)>,
 }
 
 /// Analyses all records and writes episodes.csv, table.csv, summary.csv, effects.csv,
@@ -260,7 +267,10 @@ pub fn write_results(
                 "Agreement with the published ordering".to_string(),
                 eval::effects::rank_markdown(&an, &published_rows),
             ),
-        ],
+        ]
+        .into_iter()
+        .chain(facts.sections.iter().cloned())
+        .collect(),
         findings: eval::effects::findings_markdown(&an),
         figures,
     };
