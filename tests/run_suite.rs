@@ -109,6 +109,8 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
         "radar_waymax.png",
         "effects_forest.png",
         "performance_profile.png",
+        "sensitivity-idm/table.csv",
+        "sensitivity-idm/effects.csv",
     ] {
         assert!(res_a.join(f).exists(), "{f} written");
     }

@@ -47,6 +47,7 @@ eval:
   batch_size: 32
   bootstrap_resamples: 2000
   log_episodes: 1
+  sensitivity_sim_agents: idm
   backend: native
 # A separate evaluation corpus with its events over-sampled (the long-tail strata).
 eval_corpus:
