@@ -109,6 +109,8 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
         "radar_waymax.png",
         "effects_forest.png",
         "performance_profile.png",
+        "curves_CQL.png",
+        "curves_CQL_BC.png",
     ] {
         assert!(res_a.join(f).exists(), "{f} written");
     }
@@ -177,6 +179,45 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
             a == b,
             "{f} of the resumed run differs from the uninterrupted run"
         );
+    }
+    // Every run's curves, closed-loop validation included, are those of the uninterrupted run.
+    let curves = |work: &Path| -> Vec<(PathBuf, String)> {
+        let mut out: Vec<(PathBuf, String)> = walk(work)
+            .into_iter()
+            .filter(|p| p.ends_with("curves.csv"))
+            .map(|p| {
+                let text = std::fs::read_to_string(&p).unwrap();
+                (p.strip_prefix(work).unwrap().to_path_buf(), text)
+            })
+            .collect();
+        out.sort();
+        out
+    };
+    let (curves_a, curves_b) = (curves(&work_a), curves(&work_b));
+    assert_eq!(curves_a.len(), 8, "one curves.csv per agent");
+    assert!(curves_a == curves_b, "curves.csv of the resumed run differ");
+    for (path, text) in &curves_a {
+        let header = split(text.lines().next().unwrap());
+        let rows: Vec<Vec<String>> = text.lines().skip(1).map(split).collect();
+        for (column, range) in [
+            ("val_cl_collision_pct", 0.0..=100.0),
+            ("val_cl_offroad_pct", 0.0..=100.0),
+            ("val_cl_success_pct", 0.0..=100.0),
+            ("val_cl_progression_m", -1e3..=1e3),
+        ] {
+            let c = header
+                .iter()
+                .position(|h| h == column)
+                .unwrap_or_else(|| panic!("{} has no {column}", path.display()));
+            // Validation at updates 0 and 20 of 40 and at the last (39).
+            let values: Vec<f64> = rows.iter().filter_map(|r| r[c].parse().ok()).collect();
+            assert_eq!(values.len(), 3, "{column} of {}", path.display());
+            assert!(
+                values.iter().all(|v| range.contains(v)),
+                "{column} of {}: {values:?}",
+                path.display()
+            );
+        }
     }
 }
 

@@ -13,6 +13,7 @@
 
 pub mod aggregate;
 pub mod backend;
+pub mod closed_loop;
 pub mod effects;
 pub mod episode;
 pub mod error;
@@ -34,6 +35,7 @@ pub mod table;
 
 pub use aggregate::{aggregate, AggregateRow, BootstrapConfig, Interval, SeedLabel};
 pub use backend::{BackendError, NativeBackend, StepBackend};
+pub use closed_loop::ClosedLoopSummary;
 pub use episode::{
     evaluate, evaluate_with, sample_ids, EpisodeRecord, EvalConfig, EvalOutput, Rollout,
     SimAgentsChoice,

@@ -23,6 +23,11 @@ pub enum LearnError {
         path: PathBuf,
         source: std::io::Error,
     },
+    #[error("closed-loop validation after {updates} updates: {source}")]
+    ClosedLoop {
+        updates: u64,
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     #[error("non-finite {what} at step {step}")]
     NonFinite { what: &'static str, step: u64 },
 }

@@ -36,6 +36,23 @@ pub struct TrainSpec {
     pub validation_transitions: usize,
 }
 
+/// The error a [`ClosedLoopValidation`] may return; anything `Send + Sync` converts into it.
+pub type ValidationError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Closed-loop validation during training: rolls the current actor out in a simulator on
+/// held-out scenarios and returns named metrics for the curves. The orchestrator implements
+/// it with the evaluation crate, so this crate needs no simulator.
+///
+/// An implementation must leave the agent unchanged and draw from no generator the
+/// training uses, so a run with validation trains exactly the weights of one without.
+pub trait ClosedLoopValidation {
+    /// The curve columns the values fill, in order; fixed for the run.
+    fn columns(&self) -> Vec<String>;
+    /// One value per [`columns`](Self::columns) entry for `agent` after `updates` updates.
+    fn validate(&self, agent: &Cql, updates: u64)
+        -> std::result::Result<Vec<f64>, ValidationError>;
+}
+
 /// One row of the training curves.
 #[derive(Debug, Clone, Copy, Serialize, Default, PartialEq)]
 pub struct CurveRow {
@@ -154,18 +171,24 @@ fn curve_lines_before(path: &Path, step: u64) -> Result<Vec<String>> {
         .collect())
 }
 
+/// The columns every curves.csv starts with; closed-loop validation columns follow.
 const CURVE_HEADER: &str = "step,critic_loss,td_loss,cql_loss,actor_loss,q_data,q_policy,bc_lambda,bc_mse,critic_grad_norm,actor_grad_norm,val_q,val_mse";
 
-fn curve_line(r: &CurveRow) -> String {
+/// A curve cell: the value in scientific notation, empty when not finite.
+fn curve_cell(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.6e}")
+    } else {
+        String::new()
+    }
+}
+
+/// One curves.csv line: the row, then `closed_loop` (one cell per closed-loop column; all
+/// empty on rows without closed-loop validation).
+fn curve_line(r: &CurveRow, closed_loop: &[f64]) -> String {
     let l = &r.log;
-    let f = |v: f64| {
-        if v.is_finite() {
-            format!("{v:.6e}")
-        } else {
-            String::new()
-        }
-    };
-    format!(
+    let f = curve_cell;
+    let mut line = format!(
         "{},{},{},{},{},{},{},{},{},{},{},{},{}",
         l.step,
         f(l.critic_loss),
@@ -180,13 +203,26 @@ fn curve_line(r: &CurveRow) -> String {
         f(l.actor_grad_norm),
         f(r.val_q),
         f(r.val_mse)
-    )
+    );
+    for &v in closed_loop {
+        line.push(',');
+        line.push_str(&f(v));
+    }
+    line
 }
 
-fn write_curves(path: &Path, lines: &[String]) -> Result<()> {
+/// The header of curves.csv with the closed-loop columns `extra` after the fixed ones.
+fn curve_header(extra: &[String]) -> String {
+    std::iter::once(CURVE_HEADER.to_string())
+        .chain(extra.iter().cloned())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn write_curves(path: &Path, header: &str, lines: &[String]) -> Result<()> {
     let tmp = path.with_extension("csv.tmp");
     let mut f = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
-    writeln!(f, "{CURVE_HEADER}").map_err(io_err(&tmp))?;
+    writeln!(f, "{header}").map_err(io_err(&tmp))?;
     for l in lines {
         writeln!(f, "{l}").map_err(io_err(&tmp))?;
     }
@@ -206,6 +242,9 @@ pub struct TrainInputs<'a> {
     pub progress: &'a dyn Fn(u64),
     /// Set to stop after the current update; the run saves a checkpoint and returns `Interrupted`.
     pub stop: &'a AtomicBool,
+    /// Closed-loop validation, run with the held-out metrics (every `validate_every`
+    /// updates and at the end); `None`: the curves have no closed-loop columns.
+    pub closed_loop: Option<&'a dyn ClosedLoopValidation>,
 }
 
 /// Trains (or resumes) the run in `dir`. A checkpoint left by an earlier attempt with the same
@@ -245,6 +284,9 @@ pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<O
         sampler.next_index();
     }
     let mut lines = curve_lines_before(&files.curves(), start)?;
+    let closed_loop_columns = inputs.closed_loop.map_or_else(Vec::new, |v| v.columns());
+    let header = curve_header(&closed_loop_columns);
+    let no_closed_loop = vec![f64::NAN; closed_loop_columns.len()];
     let validation = Validation::new(
         ds,
         inputs.validation_scenarios,
@@ -259,7 +301,7 @@ pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<O
     for step in start..spec.cql.steps {
         if inputs.stop.load(Ordering::SeqCst) {
             agent.save(&files.checkpoint())?;
-            write_curves(&files.curves(), &lines)?;
+            write_curves(&files.curves(), &header, &lines)?;
             return Ok(Outcome::Interrupted { at_step: step });
         }
         sampler.sample(ds, &mut host).map_err(sample_err)?;
@@ -267,28 +309,80 @@ pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<O
         let log = agent.update(&batch)?;
         let last = step + 1 == spec.cql.steps;
         if step % spec.log_every == 0 || last {
-            let (val_q, val_mse) = if step % spec.validate_every == 0 || last {
+            let validate = step % spec.validate_every == 0 || last;
+            let (val_q, val_mse) = if validate {
                 validation.metrics(&agent)
             } else {
                 (f64::NAN, f64::NAN)
             };
-            lines.push(curve_line(&CurveRow {
-                log,
-                val_q,
-                val_mse,
-            }));
+            let closed_loop = match inputs.closed_loop {
+                Some(v) if validate => {
+                    closed_loop_values(v, &agent, step + 1, &closed_loop_columns)?
+                }
+                _ => no_closed_loop.clone(),
+            };
+            lines.push(curve_line(
+                &CurveRow {
+                    log,
+                    val_q,
+                    val_mse,
+                },
+                &closed_loop,
+            ));
         }
         if (step + 1) % spec.checkpoint_every == 0 && !last {
             agent.save(&files.checkpoint())?;
-            write_curves(&files.curves(), &lines)?;
+            write_curves(&files.curves(), &header, &lines)?;
         }
         (inputs.progress)(step + 1);
     }
     agent.save(&files.checkpoint())?;
     agent.save(&files.final_weights())?;
-    write_curves(&files.curves(), &lines)?;
+    write_curves(&files.curves(), &header, &lines)?;
     plot_curves(&files)?;
     Ok(Outcome::Finished)
+}
+
+/// The closed-loop values of `agent` after `updates` updates, checked to fill `columns`.
+fn closed_loop_values(
+    validation: &dyn ClosedLoopValidation,
+    agent: &Cql,
+    updates: u64,
+    columns: &[String],
+) -> Result<Vec<f64>> {
+    let values = validation
+        .validate(agent, updates)
+        .map_err(|source| LearnError::ClosedLoop { updates, source })?;
+    if values.len() != columns.len() {
+        return Err(LearnError::ClosedLoop {
+            updates,
+            source: format!(
+                "{} values for the {} columns {}",
+                values.len(),
+                columns.len(),
+                columns.join(",")
+            )
+            .into(),
+        });
+    }
+    Ok(values)
+}
+
+/// The (step, value) points of column `name` of a curves.csv text (read by its own header),
+/// over the rows where the cell holds a number; empty when the file has no such column.
+pub fn curve_column(text: &str, name: &str) -> Vec<(f64, f64)> {
+    let mut rows = text.lines();
+    let Some(c) = rows
+        .next()
+        .and_then(|h| h.split(',').position(|h| h == name))
+    else {
+        return Vec::new();
+    };
+    rows.filter_map(|l| {
+        let cells: Vec<&str> = l.split(',').collect();
+        Some((cells.first()?.parse().ok()?, cells.get(c)?.parse().ok()?))
+    })
+    .collect()
 }
 
 /// Loads a trained agent for inference from a checkpoint written by `train`.
@@ -311,19 +405,7 @@ pub fn load_agent(dir: &Path, device: Device) -> Result<Cql> {
 pub fn plot_curves(files: &RunFiles) -> Result<()> {
     let path = files.curves();
     let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
-    let header: Vec<&str> = CURVE_HEADER.split(',').collect();
-    let column = |name: &str| -> Vec<(f64, f64)> {
-        let Some(c) = header.iter().position(|h| *h == name) else {
-            return Vec::new();
-        };
-        text.lines()
-            .skip(1)
-            .filter_map(|l| {
-                let cells: Vec<&str> = l.split(',').collect();
-                Some((cells.first()?.parse().ok()?, cells.get(c)?.parse().ok()?))
-            })
-            .collect()
-    };
+    let column = |name: &str| curve_column(&text, name);
     let figure = |file: &str, title: &str, y: &str, names: &[&str]| -> Result<()> {
         let series: Vec<plot::Series> = names
             .iter()

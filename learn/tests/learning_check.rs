@@ -74,6 +74,7 @@ fn cql_bc_moves_towards_the_expert_on_held_out_synthetic_scenarios() {
         device: Device::Cpu,
         progress: &|_| {},
         stop: &stop,
+        closed_loop: None,
     };
     assert_eq!(
         train(&tmp.path().join("run"), &spec, &inputs).unwrap(),

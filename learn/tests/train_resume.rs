@@ -8,8 +8,10 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use features::sampler::{Sampler, UniformSampler};
 use features::store::Dataset;
-use learn::train::{train, Outcome, TrainInputs, TrainSpec};
-use learn::{CqlConfig, Result};
+use learn::train::{
+    curve_column, train, ClosedLoopValidation, Outcome, TrainInputs, TrainSpec, ValidationError,
+};
+use learn::{Cql, CqlConfig, Result};
 use tch::Device;
 
 fn dataset(dir: &Path) -> Dataset {
@@ -30,7 +32,40 @@ fn spec(steps: u64) -> TrainSpec {
     }
 }
 
+/// A closed-loop stand-in whose values depend on the actor's weights: the sum of its
+/// parameters and the number of updates.
+struct WeightProbe;
+
+impl ClosedLoopValidation for WeightProbe {
+    fn columns(&self) -> Vec<String> {
+        vec!["val_cl_weight_sum".into(), "val_cl_updates".into()]
+    }
+    fn validate(
+        &self,
+        agent: &Cql,
+        updates: u64,
+    ) -> std::result::Result<Vec<f64>, ValidationError> {
+        let sum: f64 = agent
+            .actor_vs
+            .trainable_variables()
+            .iter()
+            .map(|t| t.sum(tch::Kind::Double).double_value(&[]))
+            .sum();
+        Ok(vec![sum, updates as f64])
+    }
+}
+
 fn run(ds: &Dataset, dir: &Path, spec: &TrainSpec, stop_after: Option<u64>) -> Outcome {
+    run_with(ds, dir, spec, stop_after, Some(&WeightProbe))
+}
+
+fn run_with(
+    ds: &Dataset,
+    dir: &Path,
+    spec: &TrainSpec,
+    stop_after: Option<u64>,
+    closed_loop: Option<&dyn ClosedLoopValidation>,
+) -> Outcome {
     let train_scn = ds.train_scenarios();
     let val: Vec<usize> = (0..ds.num_scenarios())
         .filter(|s| !train_scn.contains(s))
@@ -56,6 +91,7 @@ fn run(ds: &Dataset, dir: &Path, spec: &TrainSpec, stop_after: Option<u64>) -> O
         device: Device::Cpu,
         progress: &progress,
         stop: &stop,
+        closed_loop,
     };
     train(dir, spec, &inputs).unwrap()
 }
@@ -91,7 +127,12 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
             })
             .collect()
     };
-    let (a, b) = (read("a"), read("b"));
+    assert_eq!(
+        run_with(&ds, &tmp.path().join("c"), &spec, None, None),
+        Outcome::Finished
+    );
+    let (a, b, c) = (read("a"), read("b"), read("c"));
+    assert!(a == c, "closed-loop validation changed the trained weights");
     assert!(
         a.len() > 100,
         "weights, target, optimizer moments and statistics are saved"
@@ -111,6 +152,17 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
         1 + 7,
         "rows at steps 0,2,..,10 and the last (11)"
     );
+    // Closed-loop cells on the validation rows (steps 0, 4, 8 and the last), empty elsewhere.
+    let updates: Vec<(f64, f64)> = curve_column(&ca, "val_cl_updates");
+    assert_eq!(
+        updates,
+        vec![(0.0, 1.0), (4.0, 5.0), (8.0, 9.0), (11.0, 12.0)]
+    );
+    let sums = curve_column(&ca, "val_cl_weight_sum");
+    assert_eq!(sums.len(), 4);
+    assert!(sums.windows(2).all(|w| w[0].1 != w[1].1), "{sums:?}");
+    let cc = std::fs::read_to_string(tmp.path().join("c/curves.csv")).unwrap();
+    assert!(!cc.lines().next().unwrap().contains("val_cl_"), "{cc}");
     for png in ["curves_loss.png", "curves_q.png", "curves_bc.png"] {
         assert!(tmp.path().join("a").join(png).exists(), "{png}");
     }
@@ -139,6 +191,7 @@ fn a_run_with_another_spec_is_refused() {
         device: Device::Cpu,
         progress: &|_| {},
         stop: &stop,
+        closed_loop: None,
     };
     let err =
         train(&tmp.path().join("r"), &spec(4), &inputs).expect_err("spec mismatch must be refused");

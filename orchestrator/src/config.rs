@@ -28,6 +28,26 @@ pub struct TrainSection {
     pub validation_transitions: usize,
     /// `auto`, `cpu` or `cuda`.
     pub device: String,
+    /// At most this many validation scenarios (the first by sorted id) are rolled out in
+    /// closed loop with the metrics of evaluation, with the held-out metrics; 0: none.
+    #[serde(
+        default = "default_validation_rollouts",
+        skip_serializing_if = "is_default_validation_rollouts"
+    )]
+    pub validation_rollouts: usize,
+}
+
+/// The closed-loop validation scenarios of a run when the config does not say.
+pub const DEFAULT_VALIDATION_ROLLOUTS: usize = 64;
+
+fn default_validation_rollouts() -> usize {
+    DEFAULT_VALIDATION_ROLLOUTS
+}
+
+// Like `eval.backend`: the default is left out of the serialised config so the stage cache
+// keys of existing runs stay put.
+fn is_default_validation_rollouts(n: &usize) -> bool {
+    *n == DEFAULT_VALIDATION_ROLLOUTS
 }
 
 /// Closed-loop evaluation settings.
@@ -285,6 +305,18 @@ mod tests {
     fn tiny() -> SuiteConfig {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/suite-tiny.yaml");
         SuiteConfig::from_file(&path).unwrap()
+    }
+
+    #[test]
+    fn validation_rollouts_default_is_unwritten_and_other_values_are_kept() {
+        let mut cfg = tiny();
+        assert_eq!(cfg.train.validation_rollouts, DEFAULT_VALIDATION_ROLLOUTS);
+        let yaml = serde_yaml::to_string(&cfg).unwrap();
+        assert!(!yaml.contains("validation_rollouts"), "{yaml}");
+        cfg.train.validation_rollouts = 8;
+        let yaml = serde_yaml::to_string(&cfg).unwrap();
+        let back: SuiteConfig = serde_yaml::from_str(&yaml).unwrap();
+        assert_eq!(back.train.validation_rollouts, 8);
     }
 
     #[test]

@@ -5,6 +5,7 @@ mod backend;
 mod cli;
 mod cluster;
 mod config;
+mod curves;
 mod inspect;
 mod parity;
 mod policy;
@@ -12,6 +13,7 @@ mod progress;
 mod simcmd;
 mod stages;
 mod suite;
+mod validation;
 
 use std::process::ExitCode;
 

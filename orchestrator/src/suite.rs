@@ -15,8 +15,9 @@ use crate::stages::evaluate::{
 };
 use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
 use crate::stages::score::{score_stage, ScoreInputs, Scores};
-use crate::stages::train::train_all;
+use crate::stages::train::{train_all, TrainData};
 use crate::stages::{is_done, mark_done};
+use crate::validation::ClosedLoopValidator;
 
 /// Where a suite reads and writes.
 pub struct SuitePaths {
@@ -221,16 +222,25 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     };
 
     let seeds = cfg.seed_list();
-    let runs = train_all(
-        work,
-        &store_key,
-        &ds,
-        &validation_rows(&index, &ds),
-        &scores,
-        &cfg.train,
-        &seeds,
-        device,
-    )?;
+    let closed_loop = ClosedLoopValidator::for_index(&index, &cfg.train, &cfg.eval)?;
+    let closed_loop_line = match &closed_loop {
+        Some(v) => format!(
+            "{} validation scenarios every {} updates",
+            v.rollouts(),
+            cfg.train.validate_every
+        ),
+        None => "off".to_string(),
+    };
+    println!("closed-loop validation: {closed_loop_line}");
+    let validation = validation_rows(&index, &ds);
+    let data = TrainData {
+        store_key: &store_key,
+        ds: &ds,
+        validation: &validation,
+        closed_loop: closed_loop.as_ref().map(|v| v as _),
+        scores: &scores,
+    };
+    let runs = train_all(work, &data, &cfg.train, &seeds, device)?;
 
     let keep = logged_ids(&index.eval, cfg.eval.log_episodes);
     let (eval_key, eval_root) = eval_stage(work, &store_key, cfg, &runs, backend.name())?;
@@ -253,11 +263,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         records
     };
 
-    let curves = runs
-        .iter()
-        .filter(|(_, s, _)| *s == seeds[0])
-        .map(|(name, _, dir)| (name.to_string(), dir.join("curves_loss.png")))
-        .collect();
+    let curves = crate::curves::by_agent(&runs);
     let strata_line = if strata.is_stratified() {
         let counts: Vec<String> = strata
             .names
@@ -287,7 +293,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         String::new()
     };
     let header = format!(
-        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}; backend: {}\n- device: {}; built from git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
+        "# Results: run `{}`\n\n- preset `{}`, seed {}, {} seed(s) per agent; data: {}\n- scenarios: {} train, {} validation, {} evaluation episodes; sim agents: {}; backend: {}; closed-loop validation during training: {}\n- device: {}; built from git revision {}; wall time {:.1} min on this machine ({} CPU threads)\n- stage outputs: `{}`; resolved config: `config.yaml` beside this report",
         cfg.name,
         cfg.name,
         cfg.seed,
@@ -298,6 +304,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         index.eval.len(),
         cfg.eval.sim_agents,
         backend.name(),
+        closed_loop_line,
         learn::device::describe(device),
         git_revision(),
         started.elapsed().as_secs_f64() / 60.0,

@@ -107,6 +107,69 @@ pub fn lines(
     root.present().map_err(&e)
 }
 
+/// One panel of [`line_panels`]: its own title, y axis and series.
+#[derive(Debug, Clone)]
+pub struct LinePanel {
+    pub title: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+/// Line charts in a grid of panels, each on its own axes, sharing one legend: series `i`
+/// of every panel is drawn in colour `i` and named in the legend by the first panel's
+/// series `i` (training curves of several seeds: one line per seed in every panel). A
+/// panel without finite points is drawn empty on unit axes.
+pub fn line_panels(path: &Path, title: &str, x_label: &str, panels: &[LinePanel]) -> Result<()> {
+    if panels.is_empty() {
+        return Err(input_err(path, "line panels with no panel"));
+    }
+    let legend: Vec<LegendEntry> = panels[0]
+        .series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| LegendEntry::new(s.name.clone(), Swatch::Line(colour(i))))
+        .collect();
+    let e = draw_err(path);
+    let (root, area) = frame::frame(path, panel_grid_size(panels.len()), title, &legend)?;
+    let (rows, cols) = panel_grid(panels.len());
+    for (panel, cell) in panels.iter().zip(area.split_evenly((rows, cols)).iter()) {
+        let name_style = text_style(LABEL_PT, FontStyle::Bold, text_colour(BLACK));
+        let cell = cell.titled(&panel.title, name_style).map_err(&e)?;
+        let all = || panel.series.iter().flat_map(|s| finite_points(&s.points));
+        let (x_lo, x_hi) = finite_extent(all().map(|p| p.0));
+        let (y_lo, y_hi) = finite_extent(all().map(|p| p.1));
+        let gutters = Gutters {
+            left_px: 60,
+            right_px: 0,
+            bottom_px: 40,
+        };
+        let mut chart = frame::chart(
+            &cell,
+            padded_range(x_lo, x_hi),
+            padded_range(y_lo, y_hi),
+            gutters,
+            path,
+        )?;
+        frame::draw_mesh(&mut chart, path, |m| {
+            m.label_style((FONT, PANEL_PT))
+                .x_desc(x_label)
+                .y_desc(panel.y_label.as_str())
+                .x_labels(5)
+                .y_labels(5)
+                .max_light_lines(1);
+        })?;
+        for (i, s) in panel.series.iter().enumerate() {
+            chart
+                .draw_series(LineSeries::new(
+                    finite_points(&s.points),
+                    colour(i).stroke_width(2),
+                ))
+                .map_err(&e)?;
+        }
+    }
+    root.present().map_err(&e)
+}
+
 /// A right-continuous step function with an optional band: `knots[i] = (x, y)` holds
 /// `y` from `x` up to the next knot's `x` (the last knot up to the end of the axis);
 /// `band[i] = (lo, hi)` is the band over the same stretch.
@@ -388,6 +451,42 @@ mod tests {
             knots,
             band,
         }
+    }
+
+    #[test]
+    fn line_panels_draw_every_panel_on_one_canvas_and_need_one() {
+        let scratch = Scratch::new("line_panels");
+        let seed = |k: usize, scale: f64| Series {
+            name: format!("seed {k}"),
+            points: (0..20)
+                .map(|i| (i as f64, scale * (k + i) as f64))
+                .collect(),
+        };
+        let panels: Vec<LinePanel> = ["loss", "collision (%)", "success (%)"]
+            .iter()
+            .enumerate()
+            .map(|(p, y)| LinePanel {
+                title: y.to_string(),
+                y_label: y.to_string(),
+                series: (0..3).map(|k| seed(k, p as f64 + 1.0)).collect(),
+            })
+            .collect();
+        let path = scratch.0.join("panels.png");
+        line_panels(&path, "curves", "update", &panels).unwrap();
+        assert_eq!(png_size(&path).unwrap(), panel_grid_size(3));
+        let empty = LinePanel {
+            title: "empty".into(),
+            y_label: "y".into(),
+            series: vec![Series {
+                name: "seed 0".into(),
+                points: Vec::new(),
+            }],
+        };
+        line_panels(&path, "curves", "update", &[empty]).unwrap();
+        assert!(matches!(
+            line_panels(&path, "curves", "update", &[]),
+            Err(PlotError::Input { .. })
+        ));
     }
 
     #[test]

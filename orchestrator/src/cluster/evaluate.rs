@@ -29,20 +29,11 @@ fn runs_and_stage(
     device: tch::Device,
     backend: &str,
 ) -> anyhow::Result<(Vec<TrainedRun>, String, PathBuf)> {
-    let (ds, store_key, scores, validation) = store_and_scores(ctx, device)?;
+    let sources = store_and_scores(ctx, device)?;
     let cfg = &ctx.cfg;
     let seeds = cfg.seed_list();
-    let runs = train_all(
-        &ctx.work,
-        &store_key,
-        &ds,
-        &validation,
-        &scores,
-        &cfg.train,
-        &seeds,
-        device,
-    )?;
-    let (key, root) = eval_stage(&ctx.work, &store_key, cfg, &runs, backend)?;
+    let runs = train_all(&ctx.work, &sources.data(), &cfg.train, &seeds, device)?;
+    let (key, root) = eval_stage(&ctx.work, &sources.store_key, cfg, &runs, backend)?;
     Ok((runs, key, root))
 }
 

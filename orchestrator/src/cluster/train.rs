@@ -7,13 +7,33 @@ use super::Context;
 use crate::progress;
 use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
 use crate::stages::score::{score_stage, ScoreInputs, Scores};
-use crate::stages::train::{train_agent, AGENTS};
+use crate::stages::train::{train_agent, TrainData, AGENTS};
+use crate::validation::ClosedLoopValidator;
 
-/// The finished store and the scores of the suite (scoring runs here if it has not yet).
-pub(super) fn store_and_scores(
-    ctx: &Context,
-    device: tch::Device,
-) -> anyhow::Result<(features::store::Dataset, String, Scores, Vec<usize>)> {
+/// The owned inputs of the suite's training runs ([`TrainData`] borrows them).
+pub(super) struct TrainSources {
+    ds: features::store::Dataset,
+    pub store_key: String,
+    scores: Scores,
+    validation: Vec<usize>,
+    closed_loop: Option<ClosedLoopValidator>,
+}
+
+impl TrainSources {
+    pub fn data(&self) -> TrainData<'_> {
+        TrainData {
+            store_key: &self.store_key,
+            ds: &self.ds,
+            validation: &self.validation,
+            closed_loop: self.closed_loop.as_ref().map(|v| v as _),
+            scores: &self.scores,
+        }
+    }
+}
+
+/// The finished store, the scores of the suite (scoring runs here if it has not yet) and
+/// the validation scenarios.
+pub(super) fn store_and_scores(ctx: &Context, device: tch::Device) -> anyhow::Result<TrainSources> {
     let (index, events) = load_index(ctx)?;
     let (store_dir, ds) = featurize_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
     let store_key = store_key(&store_dir);
@@ -28,7 +48,14 @@ pub(super) fn store_and_scores(
     );
     let scores = score_stage(&inputs, &[scoring::ScoreKind::Hybrid])?;
     let validation = validation_rows(&index, &ds);
-    Ok((ds, store_key, scores, validation))
+    let closed_loop = ClosedLoopValidator::for_index(&index, &ctx.cfg.train, &ctx.cfg.eval)?;
+    Ok(TrainSources {
+        ds,
+        store_key,
+        scores,
+        validation,
+        closed_loop,
+    })
 }
 
 pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
@@ -39,14 +66,11 @@ pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
         );
     };
     let device = learn::device::select(&ctx.cfg.train.device)?;
-    let (ds, store_key, scores, validation) = store_and_scores(ctx, device)?;
+    let sources = store_and_scores(ctx, device)?;
     let pb = progress::bar("train", ctx.cfg.train.cql.steps);
     let dir = train_agent(
         &ctx.work,
-        &store_key,
-        &ds,
-        &validation,
-        &scores,
+        &sources.data(),
         def,
         &ctx.cfg.train,
         seed,

@@ -194,8 +194,8 @@ pub fn run_agent(
 /// What the report says about the run besides the numbers.
 pub struct RunFacts {
     pub header: String,
-    /// (agent, training-curves PNG) per agent, first seed.
-    pub curves: Vec<(String, PathBuf)>,
+    /// Every agent's training runs, drawn one figure per agent (one line per seed).
+    pub curves: Vec<crate::curves::AgentRuns>,
 }
 
 /// Analyses all records and writes episodes.csv, table.csv, summary.csv, effects.csv,
@@ -240,11 +240,15 @@ pub fn write_results(
         figures.push((format!("Radar ({p} protocol)"), radar));
     }
     figures.extend(evidence_figures(out, &an)?);
-    for (agent, png) in &facts.curves {
-        let name = format!("curves_{}.png", crate::stages::train::folder_name(agent));
-        std::fs::copy(png, out.join(&name))
-            .with_context(|| format!("copying {}", png.display()))?;
-        figures.push((format!("Training losses: {agent}"), name));
+    for runs in &facts.curves {
+        let name = crate::curves::draw(out, runs)?;
+        figures.push((
+            format!(
+                "Training curves: {} (losses and closed-loop validation; one line per seed)",
+                runs.agent
+            ),
+            name,
+        ));
     }
     let strata_slots = (0..strata.slots())
         .map(|k| strata.slot_name(k).to_string())

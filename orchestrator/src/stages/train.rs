@@ -8,7 +8,7 @@ use features::sampler::{
     Sampler, ScenarioSampler, TimestepSampler, UniformSampler, DEFAULT_SHUFFLE_BUFFER,
 };
 use features::store::Dataset;
-use learn::train::{train, Outcome, TrainInputs, TrainSpec};
+use learn::train::{train, ClosedLoopValidation, Outcome, TrainInputs, TrainSpec};
 use scoring::{Level, ScoreKind};
 
 use super::score::Scores;
@@ -93,14 +93,22 @@ fn sampler_seed(seed: u64) -> u64 {
     seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(17)
 }
 
+/// What every run of a suite trains and validates on.
+#[derive(Clone, Copy)]
+pub struct TrainData<'a> {
+    pub store_key: &'a str,
+    pub ds: &'a Dataset,
+    /// The store rows of the validation scenarios (the held-out metrics).
+    pub validation: &'a [usize],
+    /// Closed-loop validation on the validation scenarios (`None`: off).
+    pub closed_loop: Option<&'a dyn ClosedLoopValidation>,
+    pub scores: &'a Scores,
+}
+
 /// Trains (or resumes, or finds finished) one agent for one seed; returns its run folder.
-#[allow(clippy::too_many_arguments)]
 pub fn train_agent(
     root: &Path,
-    store_key: &str,
-    ds: &Dataset,
-    validation: &[usize],
-    scores: &Scores,
+    data: &TrainData<'_>,
     agent: &AgentDef,
     section: &TrainSection,
     seed: u64,
@@ -118,6 +126,13 @@ pub fn train_agent(
         validation_transitions: section.validation_transitions,
     };
     // One folder for all agents trained on these inputs; each run's train.json guards its spec.
+    let TrainData {
+        store_key,
+        ds,
+        validation,
+        closed_loop,
+        scores,
+    } = *data;
     let key = stable_hash(&[
         "train",
         store_key,
@@ -168,6 +183,7 @@ pub fn train_agent(
         device,
         progress: &progress,
         stop: &progress::STOP,
+        closed_loop,
     };
     pb.set_message(format!("{} seed {seed}", agent.name));
     match train(&dir, &spec, &inputs)
@@ -185,13 +201,9 @@ pub fn train_agent(
 
 /// Every agent for every seed of the suite (finished runs come from their cache), in table
 /// order: seeds, then agents. Returns (agent, seed, run folder).
-#[allow(clippy::too_many_arguments)]
 pub fn train_all(
     root: &Path,
-    store_key: &str,
-    ds: &Dataset,
-    validation: &[usize],
-    scores: &Scores,
+    data: &TrainData<'_>,
     section: &TrainSection,
     seeds: &[u64],
     device: tch::Device,
@@ -201,9 +213,7 @@ pub fn train_all(
     let mut runs = Vec::new();
     for &seed in seeds {
         for agent in &AGENTS {
-            let dir = train_agent(
-                root, store_key, ds, validation, scores, agent, section, seed, device, &pb,
-            )?;
+            let dir = train_agent(root, data, agent, section, seed, device, &pb)?;
             runs.push((agent.name, seed, dir));
         }
     }
