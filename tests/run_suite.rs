@@ -180,14 +180,17 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
             "{f} of the resumed run differs from the uninterrupted run"
         );
     }
-    // Every run's curves, closed-loop validation included, are those of the uninterrupted run.
+    // Every run's curves, closed-loop validation included, are those of the uninterrupted run
+    // (keyed by `<agent>/seed-<n>`: the agents folder's key holds the work folder's path).
     let curves = |work: &Path| -> Vec<(PathBuf, String)> {
         let mut out: Vec<(PathBuf, String)> = walk(work)
             .into_iter()
             .filter(|p| p.ends_with("curves.csv"))
             .map(|p| {
                 let text = std::fs::read_to_string(&p).unwrap();
-                (p.strip_prefix(work).unwrap().to_path_buf(), text)
+                let run = p.parent().unwrap();
+                let agent = run.parent().unwrap().file_name().unwrap();
+                (Path::new(agent).join(run.file_name().unwrap()), text)
             })
             .collect();
         out.sort();
@@ -195,7 +198,17 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
     };
     let (curves_a, curves_b) = (curves(&work_a), curves(&work_b));
     assert_eq!(curves_a.len(), 8, "one curves.csv per agent");
-    assert!(curves_a == curves_b, "curves.csv of the resumed run differ");
+    for ((run, a), (_, b)) in curves_a.iter().zip(&curves_b) {
+        assert!(
+            a == b,
+            "curves.csv of {} differs after the resume",
+            run.display()
+        );
+    }
+    assert_eq!(
+        curves_a.iter().map(|c| &c.0).collect::<Vec<_>>(),
+        curves_b.iter().map(|c| &c.0).collect::<Vec<_>>()
+    );
     for (path, text) in &curves_a {
         let header = split(text.lines().next().unwrap());
         let rows: Vec<Vec<String>> = text.lines().skip(1).map(split).collect();
