@@ -5,6 +5,7 @@ mod backend;
 mod cli;
 mod cluster;
 mod config;
+mod curves;
 mod inspect;
 mod parity;
 mod policy;
@@ -13,6 +14,7 @@ mod realism;
 mod simcmd;
 mod stages;
 mod suite;
+mod validation;
 
 use std::process::ExitCode;
 
