@@ -131,6 +131,7 @@ mod tests {
             batch_size,
             bootstrap_resamples: 10,
             log_episodes: 0,
+            sensitivity_sim_agents: None,
             backend: eval::backend::NATIVE.into(),
         }
     }
