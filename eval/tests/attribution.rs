@@ -291,11 +291,14 @@ fn constant_velocity_collisions_on_a_synthetic_corpus_are_mostly_its_own_fault()
                 "{sim_agents:?} {}: the expert collides in {expert_n}",
                 p.name()
             );
-            // Measured: it runs into slower cars ahead and, going straight through curves,
-            // into oncoming traffic; being rear-ended is rare.
+            // Measured on the recalibrated corpus (parked, waiting and congested SDCs): 45
+            // collisions, 13 of them rear-ends of an SDC trailing its log (28.9 %; 1.7 % on
+            // the free-flowing corpus before); the rest it drives into (slower cars ahead,
+            // oncoming traffic through curves). Most collisions stay its own.
             if sim_agents == SimAgentsChoice::LogReplay {
                 assert!(n >= 20, "{n} collisions");
-                assert!(excused * 5 <= n, "{excused} of {n} not at fault");
+                assert!(excused > 0, "a waiting SDC is rear-ended by log-replay traffic");
+                assert!(excused * 2 < n, "{excused} of {n} not at fault");
             }
         }
     }

@@ -17,6 +17,17 @@ synth:
     curved: 0.25
     merge: 0.2
     intersection: 0.3
+  sdc:
+    parked: 0.15
+    waiting: 0.25
+    congested: 0.35
+    depart_after_s:
+    - 1.0
+    - 8.0
+    congested_speed_factor:
+    - 0.08
+    - 0.35
+    intersection_green: 0.2
   max_attempts: 64
 split:
   eval_fraction: 0.1
@@ -120,5 +131,16 @@ train:
 eval:
   sim_agents: log_replay
   batch_size: 64
-  bootstrap_resamples: 1000
+  bootstrap_resamples: 2000
   log_episodes: 2
+eval_corpus:
+  scenarios: 400
+  seed: 1000
+  event_share: 0.5
+  min_event_scenarios: 150
+analysis:
+  baseline: CQL+BC
+  primary_endpoint: collision_rate_pct
+  primary_protocol: study
+  alpha: 0.05
+  power: 0.8
