@@ -133,6 +133,7 @@ eval:
   batch_size: 64
   bootstrap_resamples: 2000
   log_episodes: 2
+  sensitivity_sim_agents: idm
 eval_corpus:
   scenarios: 400
   seed: 1000
