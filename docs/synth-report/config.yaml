@@ -13,4 +13,15 @@ families:
   curved: 0.25
   merge: 0.2
   intersection: 0.3
+sdc:
+  parked: 0.15
+  waiting: 0.25
+  congested: 0.35
+  depart_after_s:
+  - 1.0
+  - 8.0
+  congested_speed_factor:
+  - 0.08
+  - 0.35
+  intersection_green: 0.2
 max_attempts: 64
