@@ -297,7 +297,10 @@ fn constant_velocity_collisions_on_a_synthetic_corpus_are_mostly_its_own_fault()
             // oncoming traffic through curves). Most collisions stay its own.
             if sim_agents == SimAgentsChoice::LogReplay {
                 assert!(n >= 20, "{n} collisions");
-                assert!(excused > 0, "a waiting SDC is rear-ended by log-replay traffic");
+                assert!(
+                    excused > 0,
+                    "a waiting SDC is rear-ended by log-replay traffic"
+                );
                 assert!(excused * 2 < n, "{excused} of {n} not at fault");
             }
         }
