@@ -96,15 +96,21 @@ pub fn lines(
         path,
     )?;
     frame::draw_xy_mesh(&mut chart, x_label, y_label, path)?;
+    draw_lines(&mut chart, series, path)?;
+    root.present().map_err(&e)
+}
+
+/// Series `i` as a line in colour `i`, its non-finite points left out.
+fn draw_lines(chart: &mut Chart<'_, '_>, series: &[Series], path: &Path) -> Result<()> {
     for (i, s) in series.iter().enumerate() {
         chart
             .draw_series(LineSeries::new(
                 finite_points(&s.points),
                 colour(i).stroke_width(2),
             ))
-            .map_err(&e)?;
+            .map_err(draw_err(path))?;
     }
-    root.present().map_err(&e)
+    Ok(())
 }
 
 /// One panel of [`line_panels`]: its own title, y axis and series.
@@ -158,14 +164,7 @@ pub fn line_panels(path: &Path, title: &str, x_label: &str, panels: &[LinePanel]
                 .y_labels(5)
                 .max_light_lines(1);
         })?;
-        for (i, s) in panel.series.iter().enumerate() {
-            chart
-                .draw_series(LineSeries::new(
-                    finite_points(&s.points),
-                    colour(i).stroke_width(2),
-                ))
-                .map_err(&e)?;
-        }
+        draw_lines(&mut chart, &panel.series, path)?;
     }
     root.present().map_err(&e)
 }
