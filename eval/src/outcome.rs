@@ -96,13 +96,71 @@ impl Outcome {
                 }
                 r.value(m).filter(|v| v.is_finite())
             }
+            // An unsimulated episode counts as flagged, like its collision flag; otherwise the
+            // record's own at-fault flag (undefined for a collision without attribution).
             Self::AtFaultCollision => match r.value(Metric::CollisionRate) {
-                Some(c) if c > 0.5 => {
-                    Some(f64::from(u8::from(r.collision_at_fault != Some(false))))
-                }
-                Some(_) => Some(0.0),
-                None => Some(if unsimulated { 1.0 } else { 0.0 }),
+                None if unsimulated => Some(1.0),
+                _ => r.at_fault_collision(),
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::policy::Failure;
+
+    fn record(collided: Option<f64>, at_fault: Option<bool>, failed: bool) -> EpisodeRecord {
+        let mut values = [Some(2.0); 9];
+        values[Metric::CollisionRate.index()] = collided;
+        values[Metric::SuccessRate.index()] = Some(f64::from(u8::from(collided == Some(0.0))));
+        EpisodeRecord {
+            scenario_id: "s".into(),
+            agent: "A".into(),
+            seed: 0,
+            protocol: Protocol::Study,
+            values,
+            failure: failed.then(|| Failure {
+                step: None,
+                reason: "setup".into(),
+            }),
+            collision_at_fault: at_fault,
+        }
+    }
+
+    #[test]
+    fn denominators_follow_the_documented_rule() {
+        let collision = Outcome::Metric(Metric::CollisionRate);
+        let success = Outcome::Metric(Metric::SuccessRate);
+        let progression = Outcome::Metric(Metric::Progression);
+        let at_fault = Outcome::AtFaultCollision;
+        // Failed before simulating: flagged, never a success, no conditional mean.
+        let unsimulated = record(None, None, true);
+        let p = Protocol::Study;
+        assert_eq!(collision.value(&unsimulated, p), Some(1.0));
+        assert_eq!(at_fault.value(&unsimulated, p), Some(1.0));
+        assert_eq!(success.value(&unsimulated, p), Some(0.0));
+        assert_eq!(progression.value(&unsimulated, p), None);
+        // A collision the SDC is not at fault for, one without attribution, none at all.
+        assert_eq!(
+            at_fault.value(&record(Some(1.0), Some(false), false), p),
+            Some(0.0)
+        );
+        assert_eq!(
+            at_fault.value(&record(Some(1.0), Some(true), false), p),
+            Some(1.0)
+        );
+        assert_eq!(at_fault.value(&record(Some(1.0), None, false), p), None);
+        assert_eq!(
+            at_fault.value(&record(Some(0.0), None, false), p),
+            Some(0.0)
+        );
+        // Study means are over successes; waymax means over every defined episode.
+        let clean = record(Some(0.0), None, false);
+        let crashed = record(Some(1.0), Some(true), false);
+        assert_eq!(progression.value(&clean, p), Some(2.0));
+        assert_eq!(progression.value(&crashed, p), None);
+        assert_eq!(progression.value(&crashed, Protocol::Waymax), Some(2.0));
     }
 }
