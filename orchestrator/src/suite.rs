@@ -276,18 +276,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         other.eval.sensitivity_sim_agents = None;
         let recs = evaluate(&other)?;
         let folder = format!("sensitivity-{sim_agents}");
-        let published_rows = eval::table::read_published(&paths.published)?;
-        let an = eval::Analysis::run(&recs, &strata, &analysis);
-        sections.push((
-            format!("Sensitivity: sim agents `{sim_agents}`"),
-            format!(
-                "The same trained agents on the same scenarios with the other objects driven by `{sim_agents}` \
-                 instead of `{}`; full results in [`{folder}/report.md`]({folder}/report.md).\n\n{}",
-                cfg.eval.sim_agents,
-                eval::effects::effects_markdown(&an, &published_rows)
-            ),
-        ));
-        write_results(
+        let an = write_results(
             &paths.results.join(&folder),
             &recs,
             &strata,
@@ -302,6 +291,16 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
                 sections: Vec::new(),
             },
         )?;
+        let published_rows = eval::table::read_published(&paths.published)?;
+        sections.push((
+            format!("Sensitivity: sim agents `{sim_agents}`"),
+            format!(
+                "The same trained agents on the same scenarios with the other objects driven by `{sim_agents}` \
+                 instead of `{}`; full results in [`{folder}/report.md`]({folder}/report.md).\n\n{}",
+                cfg.eval.sim_agents,
+                eval::effects::effects_markdown(&an, &published_rows)
+            ),
+        ));
     }
 
     let curves = crate::curves::by_agent(&runs);

@@ -206,7 +206,7 @@ pub struct RunFacts {
 }
 
 /// Analyses all records and writes episodes.csv, table.csv, summary.csv, effects.csv,
-/// comparison.csv, figures and report.md in `out`.
+/// comparison.csv, figures and report.md in `out`; returns the analysis.
 pub fn write_results(
     out: &Path,
     records: &[EpisodeRecord],
@@ -214,7 +214,7 @@ pub fn write_results(
     analysis: &eval::AnalysisConfig,
     published: &Path,
     facts: &RunFacts,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<eval::Analysis> {
     std::fs::create_dir_all(out)?;
     let pb = progress::bar("report", 1);
     let an = eval::Analysis::run(records, strata, analysis);
@@ -286,7 +286,7 @@ pub fn write_results(
         &parts,
     )?;
     pb.finish_and_clear();
-    Ok(())
+    Ok(an)
 }
 
 /// The forest plot of the primary endpoint's paired effects (every stratum) and its
