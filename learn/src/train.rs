@@ -45,12 +45,28 @@ pub type ValidationError = Box<dyn std::error::Error + Send + Sync>;
 ///
 /// An implementation must leave the agent unchanged and draw from no generator the
 /// training uses, so a run with validation trains exactly the weights of one without.
-pub trait ClosedLoopValidation {
+/// It is `Sync` because runs trained side by side share one validator.
+pub trait ClosedLoopValidation: Sync {
     /// The curve columns the values fill, in order; fixed for the run.
     fn columns(&self) -> Vec<String>;
     /// One value per [`columns`](Self::columns) entry for `agent` after `updates` updates.
     fn validate(&self, agent: &Cql, updates: u64)
         -> std::result::Result<Vec<f64>, ValidationError>;
+    /// The score a checkpoint is selected by (lower is better) from one validation's values;
+    /// `None`: no selection. The run keeps the weights of the first validation with the
+    /// lowest score as `best_validation.safetensors`.
+    fn selection_score(&self, _values: &[f64]) -> Option<f64> {
+        None
+    }
+}
+
+/// The validation a run's `best_validation.safetensors` comes from.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct BestValidation {
+    /// Updates done when the weights were validated.
+    pub updates: u64,
+    /// Its [`ClosedLoopValidation::selection_score`].
+    pub score: f64,
 }
 
 /// One row of the training curves.
@@ -91,6 +107,38 @@ impl RunFiles {
     }
     pub fn spec(&self) -> PathBuf {
         self.dir.join("train.json")
+    }
+    /// The weights of the best closed-loop validation so far (when the validation selects).
+    pub fn best_validation_weights(&self) -> PathBuf {
+        self.dir.join("best_validation.safetensors")
+    }
+    /// Which validation [`best_validation_weights`](Self::best_validation_weights) holds.
+    pub fn best_validation(&self) -> PathBuf {
+        self.dir.join("best_validation.json")
+    }
+
+    /// The recorded best validation, if any.
+    pub fn read_best_validation(&self) -> Result<Option<BestValidation>> {
+        let path = self.best_validation();
+        if !path.exists() {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| LearnError::Checkpoint {
+                path,
+                message: e.to_string(),
+            })
+    }
+
+    /// Saves `agent` as the best validation (weights first, then the record naming them).
+    fn write_best_validation(&self, agent: &Cql, best: BestValidation) -> Result<()> {
+        agent.save(&self.best_validation_weights())?;
+        let path = self.best_validation();
+        let text =
+            serde_json::to_string_pretty(&best).map_err(|e| LearnError::Config(e.to_string()))?;
+        std::fs::write(&path, text).map_err(io_err(&path))
     }
 }
 
@@ -294,6 +342,10 @@ pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<O
         &agent.normalizer,
         device,
     )?;
+    // A resumed run recomputes the validations after its checkpoint with the same values, and
+    // only a strictly lower score replaces the record, so the selection equals an
+    // uninterrupted run's.
+    let mut best = files.read_best_validation()?;
     let mut host = FeatureBatch::new(batch_size);
     let sample_err =
         |e: features::FeaturesError| LearnError::Config(format!("sampling a batch: {e}"));
@@ -317,7 +369,18 @@ pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<O
             };
             let closed_loop = match inputs.closed_loop {
                 Some(v) if validate => {
-                    closed_loop_values(v, &agent, step + 1, &closed_loop_columns)?
+                    let values = closed_loop_values(v, &agent, step + 1, &closed_loop_columns)?;
+                    if let Some(score) = v.selection_score(&values) {
+                        if best.map_or(true, |b| score < b.score) {
+                            let b = BestValidation {
+                                updates: step + 1,
+                                score,
+                            };
+                            files.write_best_validation(&agent, b)?;
+                            best = Some(b);
+                        }
+                    }
+                    values
                 }
                 _ => no_closed_loop.clone(),
             };
@@ -385,8 +448,41 @@ pub fn curve_column(text: &str, name: &str) -> Vec<(f64, f64)> {
     .collect()
 }
 
-/// Loads a trained agent for inference from a checkpoint written by `train`.
+/// Which weights of a finished run to load.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Checkpoint {
+    /// The weights after the last update (the method as specified).
+    #[default]
+    Final,
+    /// The weights of the best closed-loop validation during training.
+    BestValidation,
+}
+
+impl Checkpoint {
+    /// Its config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Checkpoint::Final => "final",
+            Checkpoint::BestValidation => "best_validation",
+        }
+    }
+    /// What the weights are, in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Checkpoint::Final => "last-update",
+            Checkpoint::BestValidation => "best closed-loop validation",
+        }
+    }
+}
+
+/// Loads a trained agent for inference from the final weights written by `train`.
 pub fn load_agent(dir: &Path, device: Device) -> Result<Cql> {
+    load_checkpoint(dir, Checkpoint::Final, device)
+}
+
+/// Loads the `which` weights of a run written by `train`.
+pub fn load_checkpoint(dir: &Path, which: Checkpoint, device: Device) -> Result<Cql> {
     let files = RunFiles {
         dir: dir.to_path_buf(),
     };
@@ -397,7 +493,19 @@ pub fn load_agent(dir: &Path, device: Device) -> Result<Cql> {
         message: e.to_string(),
     })?;
     let mut agent = Cql::new(spec.cql, ObsShape::default(), spec.seed, device)?;
-    agent.load(&files.final_weights())?;
+    let weights = match which {
+        Checkpoint::Final => files.final_weights(),
+        Checkpoint::BestValidation => files.best_validation_weights(),
+    };
+    if !weights.exists() && which == Checkpoint::BestValidation {
+        return Err(LearnError::Checkpoint {
+            path: weights,
+            message:
+                "no best-validation weights: the run was trained without closed-loop validation"
+                    .into(),
+        });
+    }
+    agent.load(&weights)?;
     Ok(agent)
 }
 

@@ -1,5 +1,6 @@
-//! A training run killed in the middle and started again ends with the same weights and
-//! curves as an uninterrupted run; and a short BC-weighted run moves the actor towards the expert.
+//! A training run killed in the middle and started again ends with the same weights, curves
+//! and best-validation selection as an uninterrupted run; runs trained side by side end with
+//! the weights each gets alone.
 
 mod common;
 
@@ -13,6 +14,14 @@ use learn::train::{
 };
 use learn::{Cql, CqlConfig, Result};
 use tch::Device;
+
+/// `parallel_runs` changes libtorch's process-wide thread count while it runs, so this file's
+/// tests, which compare weights bit for bit, run one at a time.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
+}
 
 fn dataset(dir: &Path) -> Dataset {
     common::road_store(dir, 6, 4)
@@ -53,6 +62,23 @@ impl ClosedLoopValidation for WeightProbe {
             .sum();
         Ok(vec![sum, updates as f64])
     }
+    /// Selects the validation whose actor weights sum lowest (any function of the weights).
+    fn selection_score(&self, values: &[f64]) -> Option<f64> {
+        Some(values[0])
+    }
+}
+
+/// Every tensor of a safetensors file, as bytes.
+fn tensors(path: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    tch::Tensor::read_safetensors(path)
+        .unwrap()
+        .into_iter()
+        .map(|(k, t)| {
+            let mut bytes = vec![0u8; t.numel() * t.kind().elt_size_in_bytes()];
+            t.copy_data_u8(&mut bytes, t.numel());
+            (k, bytes)
+        })
+        .collect()
 }
 
 fn run(ds: &Dataset, dir: &Path, spec: &TrainSpec, stop_after: Option<u64>) -> Outcome {
@@ -98,6 +124,7 @@ fn run_with(
 
 #[test]
 fn killed_and_resumed_run_equals_uninterrupted_run() {
+    let _one_at_a_time = serial();
     let tmp = tempfile::tempdir().unwrap();
     let ds = dataset(&tmp.path().join("store"));
     let spec = spec(12);
@@ -115,18 +142,7 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
         run(&ds, &tmp.path().join("b"), &spec, None),
         Outcome::Finished
     );
-    let read = |run: &str| -> std::collections::BTreeMap<String, Vec<u8>> {
-        let tensors =
-            tch::Tensor::read_safetensors(tmp.path().join(run).join("final.safetensors")).unwrap();
-        tensors
-            .into_iter()
-            .map(|(k, t)| {
-                let mut bytes = vec![0u8; t.numel() * t.kind().elt_size_in_bytes()];
-                t.copy_data_u8(&mut bytes, t.numel());
-                (k, bytes)
-            })
-            .collect()
-    };
+    let read = |run: &str| tensors(&tmp.path().join(run).join("final.safetensors"));
     assert_eq!(
         run_with(&ds, &tmp.path().join("c"), &spec, None, None),
         Outcome::Finished
@@ -161,6 +177,27 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
     let sums = curve_column(&ca, "val_cl_weight_sum");
     assert_eq!(sums.len(), 4);
     assert!(sums.windows(2).all(|w| w[0].1 != w[1].1), "{sums:?}");
+    // The selection: the first validation with the lowest score, the same after the resume.
+    let best =
+        |run: &str| std::fs::read_to_string(tmp.path().join(run).join("best_validation.json"));
+    let lowest = sums
+        .iter()
+        .zip(&updates)
+        .min_by(|x, y| x.0 .1.total_cmp(&y.0 .1))
+        .map(|(_, u)| u.1)
+        .unwrap();
+    let chosen: learn::train::BestValidation = serde_json::from_str(&best("a").unwrap()).unwrap();
+    assert_eq!(chosen.updates as f64, lowest, "{sums:?}");
+    assert_eq!(best("a").unwrap(), best("b").unwrap());
+    let weights = |run: &str| tensors(&tmp.path().join(run).join("best_validation.safetensors"));
+    assert!(
+        weights("a") == weights("b"),
+        "the resumed run selected other weights"
+    );
+    assert!(
+        best("c").is_err(),
+        "no selection without closed-loop validation"
+    );
     let cc = std::fs::read_to_string(tmp.path().join("c/curves.csv")).unwrap();
     assert!(!cc.lines().next().unwrap().contains("val_cl_"), "{cc}");
     for png in ["curves_loss.png", "curves_q.png", "curves_bc.png"] {
@@ -169,7 +206,39 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
 }
 
 #[test]
+fn runs_side_by_side_end_as_each_does_alone() {
+    let _one_at_a_time = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = dataset(&tmp.path().join("store"));
+    let specs: Vec<TrainSpec> = [5, 6]
+        .into_iter()
+        .map(|seed| TrainSpec { seed, ..spec(9) })
+        .collect();
+    let mut alone = [tmp.path().join("alone")];
+    learn::parallel_runs(&mut alone, |_, dir| run(&ds, dir, &specs[0], None));
+    let mut side = [tmp.path().join("side-5"), tmp.path().join("side-6")];
+    let outcomes = learn::parallel_runs(&mut side, |i, dir| run(&ds, dir, &specs[i], None));
+    assert_eq!(outcomes, vec![Outcome::Finished; 2]);
+    let fin = |dir: &Path| tensors(&dir.join("final.safetensors"));
+    assert!(
+        fin(&alone[0]) == fin(&side[0]),
+        "a run beside another trained other weights"
+    );
+    assert!(
+        fin(&side[0]) != fin(&side[1]),
+        "the two seeds trained the same weights"
+    );
+    let curves = |dir: &Path| std::fs::read_to_string(dir.join("curves.csv")).unwrap();
+    assert_eq!(curves(&alone[0]), curves(&side[0]));
+    assert_eq!(
+        tch::get_num_threads(),
+        std::thread::available_parallelism().unwrap().get() as i32
+    );
+}
+
+#[test]
 fn a_run_with_another_spec_is_refused() {
+    let _one_at_a_time = serial();
     let tmp = tempfile::tempdir().unwrap();
     let ds = dataset(&tmp.path().join("store"));
     assert_eq!(

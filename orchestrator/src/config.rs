@@ -67,6 +67,18 @@ pub struct EvalSection {
     /// Who steps the episodes: `native` (default) or `waymax` (the real Waymax, embedded).
     #[serde(default = "native_backend", skip_serializing_if = "is_native")]
     pub backend: String,
+    /// Which weights of each run are evaluated: `final` (default; the method as specified)
+    /// or `best_validation` (the closed-loop validation with the highest success rate).
+    #[serde(default, skip_serializing_if = "is_final")]
+    pub checkpoint: learn::train::Checkpoint,
+    /// A second evaluation of the same agents with the other checkpoint, reported beside
+    /// the main one like the sim-agents sensitivity run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity_checkpoint: Option<learn::train::Checkpoint>,
+}
+
+fn is_final(c: &learn::train::Checkpoint) -> bool {
+    *c == learn::train::Checkpoint::Final
 }
 
 fn native_backend() -> String {
@@ -243,6 +255,17 @@ impl SuiteConfig {
                 self.eval.sim_agents
             );
         }
+        let best = learn::train::Checkpoint::BestValidation;
+        if self.eval.sensitivity_checkpoint == Some(self.eval.checkpoint) {
+            bail!("config: eval.sensitivity_checkpoint must differ from eval.checkpoint");
+        }
+        if (self.eval.checkpoint == best || self.eval.sensitivity_checkpoint == Some(best))
+            && self.train.validation_rollouts == 0
+        {
+            bail!(
+                "config: the best_validation checkpoint needs closed-loop validation (train.validation_rollouts > 0)"
+            );
+        }
         if let Some(other) = &self.eval.sensitivity_sim_agents {
             if !["log_replay", "idm"].contains(&other.as_str()) || *other == self.eval.sim_agents {
                 bail!(
@@ -303,7 +326,7 @@ pub fn preset(name: &str) -> anyhow::Result<SuiteConfig> {
     let path = configs_dir().join(format!("{name}.yaml"));
     if !path.exists() {
         bail!(
-            "no preset `{name}`: {} does not exist (presets: smoke, quick, paper)",
+            "no preset `{name}`: {} does not exist (presets: smoke, quick, study-cpu, paper)",
             path.display()
         );
     }

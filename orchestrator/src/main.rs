@@ -108,6 +108,8 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
         bootstrap_resamples: 2000,
         log_episodes: 0,
         sensitivity_sim_agents: None,
+        sensitivity_checkpoint: None,
+        checkpoint: Default::default(),
         backend: backend_name,
     };
     backend::record(&args.out, backend.as_ref())?;
@@ -138,6 +140,7 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
             &scenarios,
             name,
             std::path::Path::new(dir),
+            section.checkpoint,
             &cfg,
             device,
             backend.as_mut(),

@@ -267,15 +267,11 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     let analysis = cfg
         .analysis
         .to_config(cfg.eval.bootstrap_resamples, cfg.seed)?;
-    // The same agents with the other objects driven otherwise: its own results folder, and its
-    // primary effects in the main report.
+    // The same agents evaluated otherwise (other sim agents, other checkpoint): each its own
+    // results folder, and its primary effects in the main report.
     let mut sections = Vec::new();
-    if let Some(sim_agents) = &cfg.eval.sensitivity_sim_agents {
-        let mut other = cfg.clone();
-        other.eval.sim_agents = sim_agents.clone();
-        other.eval.sensitivity_sim_agents = None;
+    for (folder, what, other) in sensitivity_configs(cfg) {
         let recs = evaluate(&other)?;
-        let folder = format!("sensitivity-{sim_agents}");
         let an = write_results(
             &paths.results.join(&folder),
             &recs,
@@ -284,7 +280,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
             &paths.published,
             &RunFacts {
                 header: format!(
-                    "# Results: run `{}`, sensitivity with sim agents `{sim_agents}`\n\n- the agents, scenarios and strata of `../report.md`",
+                    "# Results: run `{}`, sensitivity: {what}\n\n- the agents, scenarios and strata of `../report.md`",
                     cfg.name
                 ),
                 curves: Vec::new(),
@@ -293,11 +289,10 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         )?;
         let published_rows = eval::table::read_published(&paths.published)?;
         sections.push((
-            format!("Sensitivity: sim agents `{sim_agents}`"),
+            format!("Sensitivity: {what}"),
             format!(
-                "The same trained agents on the same scenarios with the other objects driven by `{sim_agents}` \
-                 instead of `{}`; full results in [`{folder}/report.md`]({folder}/report.md).\n\n{}",
-                cfg.eval.sim_agents,
+                "The same trained agents on the same scenarios, {what}; full results in \
+                 [`{folder}/report.md`]({folder}/report.md).\n\n{}",
                 eval::effects::effects_markdown(&an, &published_rows)
             ),
         ));
@@ -370,6 +365,42 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     crate::backend::record(&paths.results, backend.as_ref())?;
     println!("results in {}", paths.results.display());
     Ok(())
+}
+
+/// The sensitivity evaluations a config asks for: (results folder, what differs, the config
+/// evaluated), each with no sensitivity of its own.
+fn sensitivity_configs(cfg: &SuiteConfig) -> Vec<(String, String, SuiteConfig)> {
+    let mut base = cfg.clone();
+    base.eval.sensitivity_sim_agents = None;
+    base.eval.sensitivity_checkpoint = None;
+    let mut out = Vec::new();
+    if let Some(sim_agents) = &cfg.eval.sensitivity_sim_agents {
+        let mut other = base.clone();
+        other.eval.sim_agents = sim_agents.clone();
+        out.push((
+            format!("sensitivity-{sim_agents}"),
+            format!(
+                "sim agents `{sim_agents}` (the other objects driven by `{sim_agents}` instead of `{}`)",
+                cfg.eval.sim_agents
+            ),
+            other,
+        ));
+    }
+    if let Some(checkpoint) = cfg.eval.sensitivity_checkpoint {
+        let mut other = base;
+        other.eval.checkpoint = checkpoint;
+        let name = checkpoint.name();
+        out.push((
+            format!("checkpoint-{name}"),
+            format!(
+                "checkpoint `{name}` (each run's {} weights instead of its `{}` ones)",
+                checkpoint.describe(),
+                cfg.eval.checkpoint.name()
+            ),
+            other,
+        ));
+    }
+    out
 }
 
 /// The default folders of a preset's run: `runs/<name>` for stage outputs, `results/<name>` for the table.

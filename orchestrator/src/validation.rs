@@ -104,6 +104,13 @@ impl ClosedLoopValidation for ClosedLoopValidator {
         let mut policy = CqlPolicy::new(agent, "validation");
         Ok(column_values(&self.policy_summary(&mut policy)?))
     }
+
+    /// The share of validation episodes that fail (collide, leave the road or miss the
+    /// success criteria of the study protocol): 100 − success %.
+    fn selection_score(&self, values: &[f64]) -> Option<f64> {
+        let success = COLUMNS.iter().position(|c| *c == "val_cl_success_pct")?;
+        values.get(success).map(|s| 100.0 - s)
+    }
 }
 
 #[cfg(test)]
@@ -132,6 +139,8 @@ mod tests {
             bootstrap_resamples: 10,
             log_episodes: 0,
             sensitivity_sim_agents: None,
+            sensitivity_checkpoint: None,
+            checkpoint: Default::default(),
             backend: eval::backend::NATIVE.into(),
         }
     }

@@ -4,10 +4,9 @@ use anyhow::{bail, Context as _};
 
 use super::index::load_index;
 use super::Context;
-use crate::progress;
 use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
 use crate::stages::score::{score_stage, ScoreInputs, Scores};
-use crate::stages::train::{train_agent, TrainData, AGENTS};
+use crate::stages::train::{train_runs, TrainData, AGENTS};
 use crate::validation::ClosedLoopValidator;
 
 /// The owned inputs of the suite's training runs ([`TrainData`] borrows them).
@@ -67,18 +66,16 @@ pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
     };
     let device = learn::device::select(&ctx.cfg.train.device)?;
     let sources = store_and_scores(ctx, device)?;
-    let pb = progress::bar("train", ctx.cfg.train.cql.steps);
-    let dir = train_agent(
+    // The arrangement of `run-suite` (one libtorch thread per CPU run), so the weights match.
+    let dir = train_runs(
         &ctx.work,
         &sources.data(),
-        def,
         &ctx.cfg.train,
-        seed,
+        &[(def, seed)],
         device,
-        &pb,
     )
-    .with_context(|| format!("training {agent} seed {seed}"))?;
-    pb.finish_and_clear();
+    .with_context(|| format!("training {agent} seed {seed}"))?
+    .remove(0);
     println!("trained {agent} seed {seed}: {}", dir.display());
     Ok(())
 }

@@ -32,6 +32,7 @@ pub fn eval_stage(
     // The sensitivity run is a stage of its own; naming it does not change this one's key.
     let section = EvalSection {
         sensitivity_sim_agents: None,
+        sensitivity_checkpoint: None,
         ..cfg.eval.clone()
     };
     let (eval, train) = (json(&section)?, json(&cfg.train)?);
@@ -102,6 +103,7 @@ pub fn evaluate_all(
             scenarios,
             name,
             dir,
+            section.checkpoint,
             &eval_config(section, *seed, keep),
             device,
             backend,
@@ -180,17 +182,19 @@ pub fn run_driver(
     Ok(result.records)
 }
 
-/// Evaluates a trained agent loaded from its run folder.
+/// Evaluates the `checkpoint` weights of a trained agent loaded from its run folder.
+#[allow(clippy::too_many_arguments)]
 pub fn run_agent(
     out: &Path,
     scenarios: &[Scenario],
     agent_name: &str,
     run_dir: &Path,
+    checkpoint: learn::train::Checkpoint,
     cfg: &EvalConfig,
     device: tch::Device,
     backend: &mut dyn StepBackend,
 ) -> anyhow::Result<Vec<EpisodeRecord>> {
-    let agent = learn::train::load_agent(run_dir, device)
+    let agent = learn::train::load_checkpoint(run_dir, checkpoint, device)
         .with_context(|| format!("loading {}", run_dir.display()))?;
     let mut policy = CqlPolicy::new(agent, agent_name);
     run_driver(out, scenarios, SdcDriver::Policy(&mut policy), cfg, backend)

@@ -2,6 +2,7 @@
 //! only in the BC term and in how their batches are sampled.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use anyhow::Context;
 use features::sampler::{
@@ -174,8 +175,11 @@ pub fn train_agent(
             }
         })
     };
-    let base = pb.position();
-    let progress = |n: u64| pb.set_position(base + n);
+    // Runs side by side share the bar, so each adds what it did since its last call.
+    let reported = std::cell::Cell::new(0);
+    let progress = |n: u64| {
+        pb.inc(n.saturating_sub(reported.replace(n)));
+    };
     let inputs = TrainInputs {
         dataset: ds,
         validation_scenarios: validation,
@@ -199,8 +203,19 @@ pub fn train_agent(
     }
 }
 
-/// Every agent for every seed of the suite (finished runs come from their cache), in table
-/// order: seeds, then agents. Returns (agent, seed, run folder).
+/// How many runs train side by side: on a CPU, one per libtorch thread, each with one
+/// thread (`learn::parallel_runs`), so a run's weights do not depend on the arrangement; on
+/// CUDA one at a time.
+pub fn lanes(device: tch::Device, runs: usize) -> usize {
+    match device {
+        tch::Device::Cpu => (tch::get_num_threads().max(1) as usize).clamp(1, runs.max(1)),
+        _ => 1,
+    }
+}
+
+/// Every agent for every seed of the suite (finished runs come from their cache), trained
+/// side by side where that is faster ([`lanes`]); returned in table order: seeds, then
+/// agents, as (agent, seed, run folder).
 pub fn train_all(
     root: &Path,
     data: &TrainData<'_>,
@@ -208,15 +223,66 @@ pub fn train_all(
     seeds: &[u64],
     device: tch::Device,
 ) -> anyhow::Result<Vec<(&'static str, u64, PathBuf)>> {
-    let total = (AGENTS.len() * seeds.len()) as u64 * section.cql.steps;
-    let pb = progress::bar("train", total);
-    let mut runs = Vec::new();
-    for &seed in seeds {
-        for agent in &AGENTS {
-            let dir = train_agent(root, data, agent, section, seed, device, &pb)?;
-            runs.push((agent.name, seed, dir));
+    let jobs: Vec<(&AgentDef, u64)> = seeds
+        .iter()
+        .flat_map(|&seed| AGENTS.iter().map(move |a| (a, seed)))
+        .collect();
+    let dirs = train_runs(root, data, section, &jobs, device)?;
+    Ok(jobs
+        .iter()
+        .zip(dirs)
+        .map(|((a, seed), dir)| (a.name, *seed, dir))
+        .collect())
+}
+
+/// Trains `jobs` (agent, seed) side by side in [`lanes`]; returns their run folders in order.
+/// After a failure the other lanes finish the run they are in and start no other.
+pub fn train_runs(
+    root: &Path,
+    data: &TrainData<'_>,
+    section: &TrainSection,
+    jobs: &[(&AgentDef, u64)],
+    device: tch::Device,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let pb = progress::bar("train", jobs.len() as u64 * section.cql.steps);
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let work = |_: usize, _: &mut ()| -> anyhow::Result<Vec<(usize, PathBuf)>> {
+        let mut done = Vec::new();
+        while !failed.load(Ordering::SeqCst) {
+            let i = next.fetch_add(1, Ordering::SeqCst);
+            let Some(&(agent, seed)) = jobs.get(i) else {
+                break;
+            };
+            match train_agent(root, data, agent, section, seed, device, &pb) {
+                Ok(dir) => done.push((i, dir)),
+                Err(e) => {
+                    failed.store(true, Ordering::SeqCst);
+                    return Err(e);
+                }
+            }
+        }
+        Ok(done)
+    };
+    let mut lane_slots = vec![(); lanes(device, jobs.len())];
+    let per_lane = if device == tch::Device::Cpu {
+        learn::parallel_runs(&mut lane_slots, work)
+    } else {
+        lane_slots
+            .iter_mut()
+            .enumerate()
+            .map(|(i, l)| work(i, l))
+            .collect()
+    };
+    pb.finish_and_clear();
+    let mut dirs: Vec<Option<PathBuf>> = vec![None; jobs.len()];
+    for lane in per_lane {
+        for (i, dir) in lane? {
+            dirs[i] = Some(dir);
         }
     }
-    pb.finish_and_clear();
-    Ok(runs)
+    Ok(dirs
+        .into_iter()
+        .map(|d| d.expect("every job ran"))
+        .collect())
 }
