@@ -111,6 +111,8 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
         "performance_profile.png",
         "sensitivity-idm/table.csv",
         "sensitivity-idm/effects.csv",
+        "checkpoint-best_validation/table.csv",
+        "checkpoint-best_validation/effects.csv",
         "curves_CQL.png",
         "curves_CQL_BC.png",
     ] {
@@ -122,6 +124,9 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
         "## Paired effects against CQL+BC",
         "## Findings",
         "stratum `event`",
+        "## Sensitivity: sim agents `idm`",
+        "## Sensitivity: checkpoint `best_validation`",
+        "## Convergence and seed stability (closed-loop validation)",
     ] {
         assert!(report.contains(section), "report has {section}");
     }
@@ -174,7 +179,12 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
         suite(&work_b, &res_b).status().unwrap().success(),
         "resumed run-suite failed"
     );
-    for f in ["table.csv", "comparison.csv", "episodes.csv"] {
+    for f in [
+        "table.csv",
+        "comparison.csv",
+        "episodes.csv",
+        "checkpoint-best_validation/table.csv",
+    ] {
         let a = std::fs::read_to_string(res_a.join(f)).unwrap();
         let b = std::fs::read_to_string(res_b.join(f)).unwrap();
         assert!(

@@ -48,6 +48,7 @@ eval:
   bootstrap_resamples: 2000
   log_episodes: 1
   sensitivity_sim_agents: idm
+  sensitivity_checkpoint: best_validation
   backend: native
 # A separate evaluation corpus with its events over-sampled (the long-tail strata).
 eval_corpus:

@@ -74,6 +74,7 @@ mod tests {
             values,
             failure: None,
             collision_at_fault: None,
+            offroad_clauses: None,
         }
     }
 

@@ -91,6 +91,10 @@ pub struct EpisodeRecord {
     /// before simulating (and in records written before attribution existed).
     #[serde(default)]
     pub collision_at_fault: Option<bool>,
+    /// The first step of each clause of the study protocol's off-road rule (study records
+    /// of simulated episodes; `None` otherwise and in records written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offroad_clauses: Option<crate::metrics::OffroadClauses>,
 }
 
 impl EpisodeRecord {
@@ -239,6 +243,7 @@ pub fn evaluate_with(
                                     values,
                                     failure: Some(failure.clone()),
                                     collision_at_fault: None,
+                                    offroad_clauses: None,
                                 }
                             })
                             .collect();
@@ -270,6 +275,7 @@ pub fn evaluate_with(
                                     values,
                                     failure: failure.clone(),
                                     collision_at_fault: r.collision_at_fault,
+                                    offroad_clauses: r.offroad_clauses,
                                 }
                             })
                             .collect();

@@ -24,6 +24,7 @@ pub mod grid;
 pub mod map;
 pub mod mcap_log;
 pub mod metrics;
+pub mod offroad_clauses;
 pub mod outcome;
 pub mod parity;
 pub mod policy;

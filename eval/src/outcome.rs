@@ -126,6 +126,7 @@ mod tests {
                 reason: "setup".into(),
             }),
             collision_at_fault: at_fault,
+            offroad_clauses: None,
         }
     }
 

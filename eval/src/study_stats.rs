@@ -726,6 +726,7 @@ mod tests {
             values,
             failure: None,
             collision_at_fault: collided.then_some(true),
+            offroad_clauses: None,
         }
     }
 

@@ -89,6 +89,11 @@ pub fn episodes_header() -> Vec<String> {
     h.extend(Metric::ALL.iter().map(|m| m.episode_column().to_string()));
     h.extend(["failed", "failure_step", "failure_reason"].map(String::from));
     h.extend(["collision_at_fault", "stratum", "event", "map_family"].map(String::from));
+    h.extend(
+        crate::metrics::OffroadClauses::NAMES
+            .iter()
+            .map(|n| format!("offroad_{n}_step")),
+    );
     h
 }
 
@@ -128,6 +133,16 @@ pub fn write_episodes(path: &Path, records: &[EpisodeRecord], strata: &Strata) -
         let label = strata.label(&r.scenario_id);
         f.push(csv_field(label.map_or("", |l| l.event.as_str())));
         f.push(csv_field(label.map_or("", |l| l.map_family.as_str())));
+        // The clauses' first steps (study records; empty where a clause never fired).
+        let steps = r
+            .offroad_clauses
+            .map(|c| c.first_steps())
+            .unwrap_or_default();
+        f.extend(
+            steps
+                .iter()
+                .map(|t| t.map_or(String::new(), |t| t.to_string())),
+        );
         let _ = writeln!(s, "{}", f.join(","));
     }
     write_file(path, &s)

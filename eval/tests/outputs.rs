@@ -33,6 +33,7 @@ fn rec(
         values,
         failure: None,
         collision_at_fault: (!success).then_some(true),
+        offroad_clauses: None,
     }
 }
 

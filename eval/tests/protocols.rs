@@ -132,6 +132,15 @@ fn drifting_over_the_edge_is_off_road_under_both() {
     // centre is ~1.5 m off it (t ≥ 48).
     let study = &out.rollouts[0].study.steps.offroad;
     assert!(!study[45] && study[50]);
+    // Which clause fired first when (the box is 2 m wide, the edge at Y0 + 5, lane centre at Y0):
+    // (c) a corner passes 2.5 m from the lane centre when the centre passes 1.5 m (t = 48);
+    // (b) the centre comes within 0.5 m of the edge past 4.5 m (t = 63); (a) the centre
+    // passes 5 m from the lane centre (t = 66: 5 m exactly at t = 65 is not farther).
+    let c = st.offroad_clauses.expect("study records carry the clauses");
+    assert_eq!(c.corner_far, Some(48), "{c:?}");
+    assert_eq!(c.edge_near, Some(63), "{c:?}");
+    assert_eq!(c.lane_far, Some(66), "{c:?}");
+    assert_eq!(w.offroad_clauses, None, "Waymax's rule has one clause");
 }
 
 #[test]
@@ -148,6 +157,20 @@ fn touching_a_solid_line_is_off_road_only_in_the_study() {
     assert_eq!(v(&w, Metric::OffroadRate), 0.0);
     assert_eq!(v(&st, Metric::OffroadRate), 1.0);
     assert_eq!(v(&st, Metric::SuccessRate), 0.0);
+    // Clause (b) alone, from the first simulated step (t = 11, as the other study metrics).
+    let c = st.offroad_clauses.unwrap();
+    assert_eq!(
+        (c.lane_far, c.edge_near, c.corner_far),
+        (None, Some(11), None),
+        "{c:?}"
+    );
+    let rows = eval::offroad_clauses::clause_rows(&[w, st]);
+    assert_eq!(rows.len(), 1);
+    assert_eq!(
+        (rows[0].episodes, rows[0].offroad, rows[0].edge_only),
+        (1, 1, 1)
+    );
+    assert_eq!(rows[0].fired, [0, 1, 0]);
 }
 
 #[test]

@@ -371,7 +371,7 @@ pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<O
                 Some(v) if validate => {
                     let values = closed_loop_values(v, &agent, step + 1, &closed_loop_columns)?;
                     if let Some(score) = v.selection_score(&values) {
-                        if best.map_or(true, |b| score < b.score) {
+                        if best.is_none_or(|b| score < b.score) {
                             let b = BestValidation {
                                 updates: step + 1,
                                 score,

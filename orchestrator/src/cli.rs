@@ -28,6 +28,8 @@ pub enum Command {
     Realism(RealismArgs),
     /// The whole pipeline for all eight agents: data → features → scores → training → evaluation → table.
     RunSuite(RunSuiteArgs),
+    /// Train agents under variants of a suite's training schedule and report where closed-loop validation plateaus and how it spreads over seeds.
+    ScheduleStudy(ScheduleStudyArgs),
     /// Criticality scores (with their report): runs the pipeline up to scoring for a preset or config.
     Score(ScoreArgs),
     /// Closed-loop evaluation of trained agents (and the reference rows) on held-out scenarios.
@@ -99,7 +101,7 @@ pub struct ScoreArgs {
 /// Which suite config and folders a pipeline command uses.
 #[derive(Debug, Args)]
 pub struct SuiteArgs {
-    /// A preset in configs/ (smoke, quick, paper).
+    /// A preset in configs/ (smoke, quick, study-cpu, paper).
     #[arg(long, default_value = "smoke")]
     pub preset: String,
     /// A config file instead of a preset.
@@ -111,6 +113,18 @@ pub struct SuiteArgs {
     /// Stage outputs (cache) folder; default runs/<name>.
     #[arg(long)]
     pub work_dir: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct ScheduleStudyArgs {
+    #[command(flatten)]
+    pub suite: SuiteArgs,
+    /// The plan: agents, seeds and variants (patches of the suite's train section).
+    #[arg(long)]
+    pub plan: PathBuf,
+    /// Output folder (default results/schedule-study).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -5,12 +5,14 @@ mod backend;
 mod cli;
 mod cluster;
 mod config;
+mod convergence;
 mod curves;
 mod inspect;
 mod parity;
 mod policy;
 mod progress;
 mod realism;
+mod schedule;
 mod simcmd;
 mod stages;
 mod suite;
@@ -46,6 +48,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::RunSuite(args) => run_suite(&args),
         cli::Command::Eval(args) => eval_cmd(&args),
         cli::Command::Score(args) => score_cmd(&args),
+        cli::Command::ScheduleStudy(args) => schedule_cmd(&args),
         cli::Command::Parity(args) => parity::run(&args),
         cli::Command::Shard(cmd) => cluster::shard(&cmd),
         cli::Command::Merge(cmd) => cluster::merge(&cmd),
@@ -58,6 +61,23 @@ fn load_config(args: &cli::SuiteArgs) -> anyhow::Result<config::SuiteConfig> {
         Some(path) => config::SuiteConfig::from_file(path),
         None => config::preset(&args.preset),
     }
+}
+
+fn schedule_cmd(args: &cli::ScheduleStudyArgs) -> anyhow::Result<ExitCode> {
+    let cfg = load_config(&args.suite)?;
+    let plan = schedule::StudyPlan::from_file(&args.plan)?;
+    let paths = suite::default_paths(
+        &cfg.name,
+        args.suite.data.clone(),
+        args.suite.work_dir.clone(),
+        None,
+    );
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| std::path::PathBuf::from("results/schedule-study"));
+    schedule::run(&cfg, &paths, &plan, &out)?;
+    Ok(ExitCode::SUCCESS)
 }
 
 fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {

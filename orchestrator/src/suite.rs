@@ -191,12 +191,40 @@ pub fn score_only(
     score_stage(&inputs, kinds)
 }
 
-pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
-    let started = Instant::now();
-    let device = learn::device::select(&cfg.train.device)?;
-    // Before any stage: a missing Waymax should not surface after hours of training.
-    let mut backend = crate::backend::make(&cfg.eval.backend, paths.python.as_deref())?;
-    let work = &paths.work;
+/// Everything training needs, from the cached stages up to the scores: the data, its split,
+/// the store, the scores, and the closed-loop validator.
+pub struct TrainingSetup {
+    pub index: Index,
+    /// The strata of the evaluation from the corpus' labels (`None` on data without them).
+    pub strata: Option<eval::Strata>,
+    pub store_key: String,
+    pub ds: features::store::Dataset,
+    pub scores: Scores,
+    /// Store rows of the validation scenarios.
+    pub validation: Vec<usize>,
+    pub closed_loop: Option<ClosedLoopValidator>,
+    /// How the closed-loop validation runs, in words, for reports.
+    pub closed_loop_line: String,
+}
+
+impl TrainingSetup {
+    pub fn data(&self) -> TrainData<'_> {
+        TrainData {
+            store_key: &self.store_key,
+            ds: &self.ds,
+            validation: &self.validation,
+            closed_loop: self.closed_loop.as_ref().map(|v| v as _),
+            scores: &self.scores,
+        }
+    }
+}
+
+/// Runs (or finds cached) the stages up to the scores and builds the validator.
+pub fn prepare_training(
+    cfg: &SuiteConfig,
+    paths: &SuitePaths,
+    device: tch::Device,
+) -> anyhow::Result<TrainingSetup> {
     let Prepared {
         index,
         events_csv,
@@ -204,11 +232,10 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         store_dir,
         ds,
     } = prepare(cfg, paths)?;
-
     let store_key = store_key(&store_dir);
     let inputs = ScoreInputs::for_suite(
         cfg,
-        work,
+        &paths.work,
         &store_key,
         &ds,
         &index,
@@ -216,12 +243,6 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         device,
     );
     let scores = score_stage(&inputs, &[scoring::ScoreKind::Hybrid])?;
-    let strata = match strata {
-        Some(s) => s,
-        None => score_strata(cfg, &scores, &index)?,
-    };
-
-    let seeds = cfg.seed_list();
     let closed_loop = ClosedLoopValidator::for_index(&index, &cfg.train, &cfg.eval)?;
     let closed_loop_line = match &closed_loop {
         Some(v) => format!(
@@ -233,18 +254,43 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     };
     println!("closed-loop validation: {closed_loop_line}");
     let validation = validation_rows(&index, &ds);
-    let data = TrainData {
-        store_key: &store_key,
-        ds: &ds,
-        validation: &validation,
-        closed_loop: closed_loop.as_ref().map(|v| v as _),
-        scores: &scores,
+    Ok(TrainingSetup {
+        index,
+        strata,
+        store_key,
+        ds,
+        scores,
+        validation,
+        closed_loop,
+        closed_loop_line,
+    })
+}
+
+pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let device = learn::device::select(&cfg.train.device)?;
+    // Before any stage: a missing Waymax should not surface after hours of training.
+    let mut backend = crate::backend::make(&cfg.eval.backend, paths.python.as_deref())?;
+    let work = &paths.work;
+    let setup = prepare_training(cfg, paths, device)?;
+    let TrainingSetup {
+        index,
+        store_key,
+        scores,
+        closed_loop_line,
+        ..
+    } = &setup;
+    let strata = match setup.strata.clone() {
+        Some(s) => s,
+        None => score_strata(cfg, scores, index)?,
     };
+    let seeds = cfg.seed_list();
+    let data = setup.data();
     let runs = train_all(work, &data, &cfg.train, &seeds, device)?;
 
     let keep = logged_ids(&index.eval, cfg.eval.log_episodes);
     let mut evaluate = |cfg: &SuiteConfig| -> anyhow::Result<Vec<eval::EpisodeRecord>> {
-        let (eval_key, eval_root) = eval_stage(work, &store_key, cfg, &runs, backend.name())?;
+        let (eval_key, eval_root) = eval_stage(work, store_key, cfg, &runs, backend.name())?;
         if is_done(&eval_root, &eval_key) {
             // Evaluated before, or in parts on a cluster and merged (`merge evaluate`).
             return read_records(&eval_root.join(RECORDS));
@@ -299,6 +345,13 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     }
 
     let curves = crate::curves::by_agent(&runs);
+    if let Some(v) = &setup.closed_loop {
+        let rows = crate::convergence::of_agents(&curves, cfg.train.cql.steps, v.rollouts())?;
+        sections.push((
+            "Convergence and seed stability (closed-loop validation)".to_string(),
+            crate::convergence::section(&rows, v.rollouts()),
+        ));
+    }
     let strata_line = if strata.is_stratified() {
         let counts: Vec<String> = strata
             .names

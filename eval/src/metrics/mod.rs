@@ -213,6 +213,44 @@ impl StepFlags {
     }
 }
 
+/// The first step at which each clause of the study protocol's off-road rule fired (`None`:
+/// never). The rule flags a step when any clause holds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OffroadClauses {
+    /// (a) the nearest lane-centre point is farther than 5 m from the SDC's centre.
+    pub lane_far: Option<u32>,
+    /// (b) a road-edge or solid-line point is nearer than 0.5 m to the SDC's centre.
+    pub edge_near: Option<u32>,
+    /// (c) some corner of the SDC's box is farther than 2.5 m from every lane-centre point.
+    pub corner_far: Option<u32>,
+}
+
+impl OffroadClauses {
+    /// The clauses' names, in field order (the `episodes.csv` columns add `offroad_…_step`).
+    pub const NAMES: [&'static str; 3] = ["lane_far", "edge_near", "corner_far"];
+
+    /// The first steps, in [`NAMES`](Self::NAMES) order.
+    pub fn first_steps(&self) -> [Option<u32>; 3] {
+        [self.lane_far, self.edge_near, self.corner_far]
+    }
+
+    /// Records that the clauses flagged (in `NAMES` order) hold at step `t`.
+    pub(crate) fn note(&mut self, t: usize, fired: [bool; 3]) {
+        for (slot, f) in [
+            &mut self.lane_far,
+            &mut self.edge_near,
+            &mut self.corner_far,
+        ]
+        .into_iter()
+        .zip(fired)
+        {
+            if f && slot.is_none() {
+                *slot = Some(t as u32);
+            }
+        }
+    }
+}
+
 /// One protocol's result on one episode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProtocolResult {
@@ -221,6 +259,9 @@ pub struct ProtocolResult {
     /// Whether the SDC is at fault for its first collision ([`attribution`]); `None`
     /// without a collision.
     pub collision_at_fault: Option<bool>,
+    /// Which off-road clause fired first when (the study protocol; `None` under Waymax's,
+    /// which has one rule).
+    pub offroad_clauses: Option<OffroadClauses>,
 }
 
 /// What a protocol found in one episode, before it becomes the nine table values.
@@ -229,6 +270,7 @@ pub(crate) struct Findings {
     /// The attribution of the first collision (`None` without one).
     pub collision_at_fault: Option<bool>,
     pub offroad: bool,
+    pub offroad_clauses: Option<OffroadClauses>,
     pub red_light: bool,
     pub progression: Option<f64>,
     pub dist_to_goal: Option<f64>,
@@ -256,6 +298,7 @@ impl Findings {
             values,
             steps,
             collision_at_fault: self.collision_at_fault,
+            offroad_clauses: self.offroad_clauses,
         }
     }
 }

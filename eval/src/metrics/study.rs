@@ -196,6 +196,7 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
     }
     let map = StudyMap::new(ep, lo, hi);
     let tl = &ep.scene.traffic_lights;
+    let mut clauses = super::OffroadClauses::default();
 
     for &(t, s) in &valid_steps {
         let p = xy(&s);
@@ -210,6 +211,7 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
             .iter()
             .any(|c| !map.lane_within([c[0] as f64, c[1] as f64], CORNER_LANE_MAX_M));
         steps.offroad[t] = far_from_lane || on_edge || corner_far;
+        clauses.note(t, [far_from_lane, on_edge, corner_far]);
 
         if t < tl.num_steps && speed(&s) > RED_LIGHT_MIN_SPEED_MPS {
             if let Some(lane) = match_lane(&map, p, s.yaw as f64) {
@@ -254,6 +256,7 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
         collision,
         collision_at_fault,
         offroad,
+        offroad_clauses: Some(clauses),
         red_light: red,
         progression,
         dist_to_goal,

@@ -141,6 +141,7 @@ pub fn evaluate(ep: &EpisodeView) -> ProtocolResult {
         collision,
         collision_at_fault,
         offroad,
+        offroad_clauses: None,
         red_light: red,
         progression,
         dist_to_goal,

@@ -275,6 +275,12 @@ pub fn write_results(
                 "Agreement with the published ordering".to_string(),
                 eval::effects::rank_markdown(&an, &published_rows),
             ),
+            (
+                "Which off-road clause fires".to_string(),
+                eval::offroad_clauses::clause_markdown(&eval::offroad_clauses::clause_rows(
+                    records,
+                )),
+            ),
         ]
         .into_iter()
         .chain(facts.sections.iter().cloned())
