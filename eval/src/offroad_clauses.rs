@@ -92,5 +92,23 @@ pub fn clause_markdown(rows: &[ClauseRow]) -> String {
             pct(r.edge_only, r.episodes),
         );
     }
+    if let Some(e) = rows
+        .iter()
+        .find(|r| r.agent == crate::policy::EXPERT_LOG_NAME)
+    {
+        let _ = write!(
+            s,
+            "\nThe logged expert is flagged in {} of {} episodes ({} %)",
+            e.offroad,
+            e.episodes,
+            pct(e.offroad, e.episodes)
+        );
+        s += if e.offroad == 0 {
+            ": on these scenes the rule does not fire on human driving.\n"
+        } else {
+            ": that share of every agent's study off-road rate can be the rule firing on \
+             ordinary driving, not a policy error.\n"
+        };
+    }
     s
 }

@@ -171,6 +171,11 @@ fn touching_a_solid_line_is_off_road_only_in_the_study() {
         (1, 1, 1)
     );
     assert_eq!(rows[0].fired, [0, 1, 0]);
+    let md = eval::offroad_clauses::clause_markdown(&rows);
+    assert!(
+        md.contains("The logged expert is flagged in 1 of 1 episodes (100.0 %)"),
+        "{md}"
+    );
 }
 
 #[test]

@@ -115,13 +115,7 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
     let mut backend = backend::make(&backend_name, args.backend.python.as_deref())?;
     let device = learn::device::select(&args.device)?;
     let files = womd::expand_paths(&args.data)?;
-    let mut ids = std::collections::BTreeSet::new();
-    for item in womd::read_scenarios(&files, womd::ReadOptions::default()) {
-        ids.insert(item?.1.id);
-    }
-    let all: Vec<String> = ids.into_iter().collect();
-    let chosen = eval::sample_ids(&all, args.episodes.unwrap_or(all.len()), args.seed);
-    let scenarios = stages::data::load_scenarios(&files, &chosen.into_iter().collect())?;
+    let scenarios = stages::data::sample_scenarios(&files, args.episodes, args.seed)?;
     let section = config::EvalSection {
         sim_agents: args.sim_agents.clone(),
         batch_size: 64,

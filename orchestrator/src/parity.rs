@@ -16,13 +16,7 @@ use crate::policy::CqlPolicy;
 pub fn run(args: &ParityArgs) -> anyhow::Result<ExitCode> {
     let mut waymax = crate::backend::make("waymax", args.python.as_deref())?;
     let files = womd::expand_paths(&args.data)?;
-    let mut ids = std::collections::BTreeSet::new();
-    for item in womd::read_scenarios(&files, womd::ReadOptions::default()) {
-        ids.insert(item?.1.id);
-    }
-    let all: Vec<String> = ids.into_iter().collect();
-    let chosen = eval::sample_ids(&all, args.episodes.unwrap_or(all.len()), args.seed);
-    let scenarios = crate::stages::data::load_scenarios(&files, &chosen.iter().cloned().collect())?;
+    let scenarios = crate::stages::data::sample_scenarios(&files, args.episodes, args.seed)?;
     let mut native = NativeBackend;
     let cfg = EvalConfig {
         batch_size: args.batch_size,
@@ -65,7 +59,7 @@ pub fn run(args: &ParityArgs) -> anyhow::Result<ExitCode> {
     write_steps_csv(&args.out.join("parity_steps.csv"), &report.steps)?;
     let doc = serde_json::json!({
         "data": args.data,
-        "episodes": chosen,
+        "episodes": scenarios.iter().map(|s| s.id.as_str()).collect::<Vec<_>>(),
         "seed": args.seed,
         "driver": driver_name,
         "batch_size": args.batch_size,

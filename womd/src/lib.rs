@@ -28,7 +28,7 @@ pub mod write;
 pub use decode::{decode_record, peek_scenario_id, PayloadChoice};
 pub use error::{ProtobufError, Result, WomdError};
 pub use partition::Partition;
-pub use reader::{read_scenarios, FileReport, IdFilter, ReadOptions, ScenarioReader};
+pub use reader::{read_scenarios, FileReport, IdFilter, IdReader, ReadOptions, ScenarioReader};
 pub use scenario::*;
 pub use shards::expand_paths;
 pub use summary::{summarize_file, summarize_files, FileSummary, ScenarioSummary};

@@ -150,10 +150,14 @@ impl ScenarioReader {
     }
 }
 
-impl Iterator for ScenarioReader {
-    type Item = Result<(RecordLocation, Scenario)>;
-
-    fn next(&mut self) -> Option<Self::Item> {
+impl ScenarioReader {
+    /// The next record `read` accepts, as `(location, read(record))`; `id` names the
+    /// scenario of a read value for the id filter.
+    fn next_with<T>(
+        &mut self,
+        read: fn(&[u8], &RecordLocation, PayloadChoice) -> Result<T>,
+        id: fn(&T) -> &str,
+    ) -> Option<Result<(RecordLocation, T)>> {
         loop {
             if self.done {
                 return None;
@@ -179,13 +183,13 @@ impl Iterator for ScenarioReader {
                 {
                     report.records_filtered += 1;
                 }
-                Ok(Some(loc)) => match decode_record(&self.buf, &loc, self.opts.payload) {
-                    Ok(s) if self.keep.as_ref().is_some_and(|keep| !keep(&s.id)) => {
+                Ok(Some(loc)) => match read(&self.buf, &loc, self.opts.payload) {
+                    Ok(v) if self.keep.as_ref().is_some_and(|keep| !keep(id(&v))) => {
                         report.records_filtered += 1;
                     }
-                    Ok(s) => {
+                    Ok(v) => {
                         report.records_ok += 1;
-                        return Some(Ok((loc, s)));
+                        return Some(Ok((loc, v)));
                     }
                     Err(e) => {
                         report.records_bad += 1;
@@ -205,5 +209,45 @@ impl Iterator for ScenarioReader {
                 }
             }
         }
+    }
+
+    /// The same records' scenario ids alone. A Scenario record's id is read from its framed,
+    /// CRC-checked bytes without decoding the rest ([`peek_scenario_id`]), so a payload that
+    /// would not decode still yields its id; a tf.Example is decoded to learn its id.
+    pub fn ids(self) -> IdReader {
+        IdReader(self)
+    }
+}
+
+impl Iterator for ScenarioReader {
+    type Item = Result<(RecordLocation, Scenario)>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        self.next_with(decode_record, |s| &s.id)
+    }
+}
+
+/// Iterator over the scenario ids of several files ([`ScenarioReader::ids`]).
+pub struct IdReader(ScenarioReader);
+
+impl IdReader {
+    /// Consumes the reader, returning the reports.
+    pub fn into_reports(self) -> Vec<FileReport> {
+        self.0.into_reports()
+    }
+}
+
+fn read_id(bytes: &[u8], loc: &RecordLocation, choice: PayloadChoice) -> Result<String> {
+    match peek_scenario_id(bytes, choice) {
+        Some(id) => Ok(id),
+        None => decode_record(bytes, loc, choice).map(|s| s.id),
+    }
+}
+
+impl Iterator for IdReader {
+    type Item = Result<(RecordLocation, String)>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        self.0.next_with(read_id, |id| id)
     }
 }

@@ -253,3 +253,50 @@ fn id_filter_passes_over_unwanted_records_without_decoding() {
         (2, 4, 0)
     );
 }
+
+#[test]
+fn ids_match_the_decoded_scenarios_and_keep_the_reader_rules() {
+    // Three scenarios and one tf.Example (its id is learnt by decoding it), then a record whose
+    // payload CRC is broken: the ids come in file order with their locations, and the broken
+    // record fails as it does when scenarios are decoded.
+    let mut bytes = Vec::new();
+    for id in ["c", "a", "b"] {
+        let mut s = small_scenario();
+        s.id = id.into();
+        bytes.extend(frame_record(&encode_scenario(&s).unwrap()));
+    }
+    bytes.extend(frame_record(&prost::Message::encode_to_vec(
+        &small_example(),
+    )));
+    let path = temp_path("ids");
+    std::fs::write(&path, &bytes).unwrap();
+    let decoded: Vec<(u64, String)> =
+        read_scenarios(std::slice::from_ref(&path), ReadOptions::default())
+            .map(|i| i.map(|(loc, s)| (loc.index, s.id)).unwrap())
+            .collect();
+    let ids: Vec<(u64, String)> =
+        read_scenarios(std::slice::from_ref(&path), ReadOptions::default())
+            .ids()
+            .map(|i| i.map(|(loc, id)| (loc.index, id)).unwrap())
+            .collect();
+    assert_eq!(ids, decoded);
+    assert_eq!(
+        ids.iter().map(|(_, id)| id.as_str()).collect::<Vec<_>>(),
+        ["c", "a", "b", "small-example"]
+    );
+
+    let mut broken = bytes.clone();
+    let last = broken.len() - 1;
+    broken[last] ^= 0xff;
+    std::fs::write(&path, &broken).unwrap();
+    let got: Vec<_> = read_scenarios(std::slice::from_ref(&path), ReadOptions::default())
+        .ids()
+        .collect();
+    std::fs::remove_file(&path).unwrap();
+    assert_eq!(got.len(), 4);
+    assert!(got[..3].iter().all(|i| i.is_ok()));
+    assert!(
+        got[3].is_err(),
+        "a broken payload CRC is an error in id reading too"
+    );
+}

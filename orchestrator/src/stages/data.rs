@@ -1,6 +1,6 @@
 //! Data in: the synthetic corpus (when no data is given), the scenario index and the split.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
@@ -123,18 +123,7 @@ pub struct Index {
 impl Index {
     /// Reads every scenario once to list the ids (duplicates are an error) and splits them.
     pub fn build(files: &[PathBuf], split: &SplitConfig, seed: u64) -> anyhow::Result<Self> {
-        let mut seen: HashMap<String, String> = HashMap::new();
-        let pb = progress::bar("parse", files.len() as u64);
-        for item in read_scenarios(files, ReadOptions::default()) {
-            let (loc, s) = item.context("reading the input scenarios")?;
-            if let Some(first) = seen.insert(s.id.clone(), loc.to_string()) {
-                bail!("scenario id {} appears twice: {first} and {loc}", s.id);
-            }
-            pb.set_message(s.id.clone());
-        }
-        pb.finish_and_clear();
-        let mut ids: Vec<String> = seen.into_keys().collect();
-        ids.sort();
+        let ids: Vec<String> = scenario_ids(files)?.into_keys().collect();
         if ids.len() < 3 {
             bail!(
                 "{} scenarios are too few to split into train, validation and evaluation",
@@ -194,6 +183,34 @@ impl Index {
     pub fn key(&self) -> anyhow::Result<String> {
         Ok(stable_hash(&["index", &json(self)?]))
     }
+}
+
+/// The scenario ids of `files`, sorted, each with the record it is in; an id found twice is an
+/// error naming both records. Ids are read without decoding the scenarios.
+pub fn scenario_ids(files: &[PathBuf]) -> anyhow::Result<BTreeMap<String, String>> {
+    let mut seen = BTreeMap::new();
+    let pb = progress::bar("ids", files.len() as u64);
+    for item in read_scenarios(files, ReadOptions::default()).ids() {
+        let (loc, id) = item.context("reading the input scenarios' ids")?;
+        pb.set_message(id.clone());
+        if let Some(first) = seen.insert(id.clone(), loc.to_string()) {
+            bail!("scenario id {id} appears twice: {first} and {loc}");
+        }
+    }
+    pb.finish_and_clear();
+    Ok(seen)
+}
+
+/// `count` scenarios of `files` (all when `None`), drawn by a seeded sample of their sorted
+/// ids ([`eval::sample_ids`]), decoded and in id order.
+pub fn sample_scenarios(
+    files: &[PathBuf],
+    count: Option<usize>,
+    seed: u64,
+) -> anyhow::Result<Vec<Scenario>> {
+    let all: Vec<String> = scenario_ids(files)?.into_keys().collect();
+    let chosen = eval::sample_ids(&all, count.unwrap_or(all.len()), seed);
+    load_scenarios(files, &chosen.into_iter().collect())
 }
 
 /// The scenarios of `ids`, read from `files`, in sorted id order.
