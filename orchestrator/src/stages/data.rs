@@ -121,9 +121,22 @@ pub struct Index {
 }
 
 impl Index {
-    /// Reads every scenario once to list the ids (duplicates are an error) and splits them.
+    /// Lists the ids of every scenario in `files` (duplicates are an error) and splits them.
     pub fn build(files: &[PathBuf], split: &SplitConfig, seed: u64) -> anyhow::Result<Self> {
         let ids: Vec<String> = scenario_ids(files)?.into_keys().collect();
+        Self::from_ids(files, ids, split, seed)
+    }
+
+    /// The split of sorted, distinct `ids`: round(eval_fraction · n) evaluation ids (at least
+    /// one, at most `max_eval`) drawn with `seed`, then round(validation_fraction · n)
+    /// validation ids of the rest drawn with `seed + 1` (at least one id is left to train
+    /// on), and the rest for training.
+    pub fn from_ids(
+        files: &[PathBuf],
+        ids: Vec<String>,
+        split: &SplitConfig,
+        seed: u64,
+    ) -> anyhow::Result<Self> {
         if ids.len() < 3 {
             bail!(
                 "{} scenarios are too few to split into train, validation and evaluation",
@@ -236,4 +249,72 @@ pub fn load_scenarios(files: &[PathBuf], ids: &BTreeSet<String>) -> anyhow::Resu
         );
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ids(n: usize) -> Vec<String> {
+        (0..n).map(|i| format!("{i:06x}")).collect()
+    }
+
+    fn split(eval_fraction: f64, max_eval: usize, validation_fraction: f64) -> SplitConfig {
+        SplitConfig {
+            eval_fraction,
+            max_eval,
+            validation_fraction,
+        }
+    }
+
+    #[test]
+    fn the_split_is_disjoint_complete_sized_and_seeded() {
+        let all = ids(1000);
+        let cfg = split(0.1, 200, 0.05);
+        let a = Index::from_ids(&[], all.clone(), &cfg, 7).unwrap();
+        assert_eq!(
+            (a.eval.len(), a.validation.len(), a.train.len()),
+            (100, 50, 850)
+        );
+        assert!(a.eval.is_disjoint(&a.train) && a.eval.is_disjoint(&a.validation));
+        assert!(a.validation.is_disjoint(&a.train));
+        let mut union: Vec<&String> = a.train.iter().chain(&a.eval).chain(&a.validation).collect();
+        union.sort();
+        assert_eq!(union, all.iter().collect::<Vec<_>>());
+        // The same seed gives the same split; another seed another one.
+        let b = Index::from_ids(&[], all.clone(), &cfg, 7).unwrap();
+        assert_eq!((&a.eval, &a.validation), (&b.eval, &b.validation));
+        let c = Index::from_ids(&[], all.clone(), &cfg, 8).unwrap();
+        assert_ne!(a.eval, c.eval);
+        // max_eval caps the evaluation set; a tiny corpus still keeps one of each.
+        let capped = Index::from_ids(&[], all, &split(0.5, 30, 0.0), 7).unwrap();
+        assert_eq!((capped.eval.len(), capped.validation.len()), (30, 0));
+        let tiny = Index::from_ids(&[], ids(3), &split(0.01, 10, 0.9), 7).unwrap();
+        assert_eq!(
+            (tiny.eval.len(), tiny.validation.len(), tiny.train.len()),
+            (1, 1, 1)
+        );
+        let err = Index::from_ids(&[], ids(2), &cfg, 7).unwrap_err();
+        assert!(err.to_string().contains("too few"), "{err}");
+    }
+
+    #[test]
+    fn a_separate_evaluation_corpus_returns_the_split_evaluation_ids_to_training() {
+        let mut index = Index::from_ids(&[], ids(100), &split(0.1, 200, 0.05), 1).unwrap();
+        let held = index.eval.clone();
+        let corpus: BTreeSet<String> = ["e1".to_string(), "e2".to_string()].into();
+        index
+            .use_eval_corpus(vec![PathBuf::from("eval.tfrecord")], corpus.clone())
+            .unwrap();
+        assert_eq!(index.eval, corpus);
+        assert!(held.is_subset(&index.train));
+        assert_eq!(index.train.len() + index.validation.len(), 100);
+        // An evaluation scenario that is also a training one is refused.
+        let overlap: BTreeSet<String> = [index.train.iter().next().unwrap().clone()].into();
+        let err = index.use_eval_corpus(Vec::new(), overlap).unwrap_err();
+        assert!(
+            err.to_string().contains("also in the training corpus"),
+            "{err}"
+        );
+    }
 }
