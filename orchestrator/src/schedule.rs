@@ -126,7 +126,7 @@ pub fn run(
         jobs.push((v.clone(), section, defs, seeds));
     }
     let setup = prepare_training(cfg, paths, device)?;
-    let Some(validator) = &setup.closed_loop else {
+    let Some(validator) = &setup.sources.closed_loop else {
         bail!("a schedule study needs closed-loop validation (train.validation_rollouts > 0)");
     };
     let rollouts = validator.rollouts();
@@ -136,7 +136,7 @@ pub fn run(
         let runs: Vec<(&AgentDef, u64)> = (0..seeds as u64)
             .flat_map(|k| defs.iter().map(move |&a| (a, cfg.seed + k)))
             .collect();
-        let dirs = train_runs(&paths.work, &setup.data(), &section, &runs, device)?;
+        let dirs = train_runs(&paths.work, &setup.sources.data(), &section, &runs, device)?;
         let trained: Vec<(&'static str, u64, PathBuf)> = runs
             .iter()
             .zip(dirs)

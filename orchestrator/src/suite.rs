@@ -13,11 +13,10 @@ use crate::stages::evaluate::{
     eval_stage, evaluate_all, logged_ids, read_records, write_records, write_results, RunFacts,
     RECORDS,
 };
-use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
+use crate::stages::featurize::{featurize_stage, store_key};
 use crate::stages::score::{score_stage, ScoreInputs, Scores};
-use crate::stages::train::{train_all, TrainData};
+use crate::stages::train::{train_all, TrainSources};
 use crate::stages::{is_done, mark_done};
-use crate::validation::ClosedLoopValidator;
 
 /// Where a suite reads and writes.
 pub struct SuitePaths {
@@ -197,26 +196,9 @@ pub struct TrainingSetup {
     pub index: Index,
     /// The strata of the evaluation from the corpus' labels (`None` on data without them).
     pub strata: Option<eval::Strata>,
-    pub store_key: String,
-    pub ds: features::store::Dataset,
-    pub scores: Scores,
-    /// Store rows of the validation scenarios.
-    pub validation: Vec<usize>,
-    pub closed_loop: Option<ClosedLoopValidator>,
+    pub sources: TrainSources,
     /// How the closed-loop validation runs, in words, for reports.
     pub closed_loop_line: String,
-}
-
-impl TrainingSetup {
-    pub fn data(&self) -> TrainData<'_> {
-        TrainData {
-            store_key: &self.store_key,
-            ds: &self.ds,
-            validation: &self.validation,
-            closed_loop: self.closed_loop.as_ref().map(|v| v as _),
-            scores: &self.scores,
-        }
-    }
 }
 
 /// Runs (or finds cached) the stages up to the scores and builds the validator.
@@ -232,19 +214,16 @@ pub fn prepare_training(
         store_dir,
         ds,
     } = prepare(cfg, paths)?;
-    let store_key = store_key(&store_dir);
-    let inputs = ScoreInputs::for_suite(
+    let sources = TrainSources::build(
         cfg,
         &paths.work,
-        &store_key,
-        &ds,
+        &store_dir,
+        ds,
         &index,
         events_csv.as_deref(),
         device,
-    );
-    let scores = score_stage(&inputs, &[scoring::ScoreKind::Hybrid])?;
-    let closed_loop = ClosedLoopValidator::for_index(&index, &cfg.train, &cfg.eval)?;
-    let closed_loop_line = match &closed_loop {
+    )?;
+    let closed_loop_line = match &sources.closed_loop {
         Some(v) => format!(
             "{} validation scenarios every {} updates",
             v.rollouts(),
@@ -253,15 +232,10 @@ pub fn prepare_training(
         None => "off".to_string(),
     };
     println!("closed-loop validation: {closed_loop_line}");
-    let validation = validation_rows(&index, &ds);
     Ok(TrainingSetup {
         index,
         strata,
-        store_key,
-        ds,
-        scores,
-        validation,
-        closed_loop,
+        sources,
         closed_loop_line,
     })
 }
@@ -275,17 +249,17 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     let setup = prepare_training(cfg, paths, device)?;
     let TrainingSetup {
         index,
-        store_key,
-        scores,
+        sources,
         closed_loop_line,
         ..
     } = &setup;
+    let (store_key, scores) = (&sources.store_key, &sources.scores);
     let strata = match setup.strata.clone() {
         Some(s) => s,
         None => score_strata(cfg, scores, index)?,
     };
     let seeds = cfg.seed_list();
-    let data = setup.data();
+    let data = sources.data();
     let runs = train_all(work, &data, &cfg.train, &seeds, device)?;
 
     let keep = logged_ids(&index.eval, cfg.eval.log_episodes);
@@ -345,7 +319,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     }
 
     let curves = crate::curves::by_agent(&runs);
-    if let Some(v) = &setup.closed_loop {
+    if let Some(v) = &sources.closed_loop {
         let rows = crate::convergence::of_agents(&curves, cfg.train.cql.steps, v.rollouts())?;
         sections.push((
             "Convergence and seed stability (closed-loop validation)".to_string(),

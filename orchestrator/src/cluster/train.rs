@@ -4,57 +4,23 @@ use anyhow::{bail, Context as _};
 
 use super::index::load_index;
 use super::Context;
-use crate::stages::featurize::{featurize_stage, store_key, validation_rows};
-use crate::stages::score::{score_stage, ScoreInputs, Scores};
-use crate::stages::train::{train_runs, TrainData, AGENTS};
-use crate::validation::ClosedLoopValidator;
-
-/// The owned inputs of the suite's training runs ([`TrainData`] borrows them).
-pub(super) struct TrainSources {
-    ds: features::store::Dataset,
-    pub store_key: String,
-    scores: Scores,
-    validation: Vec<usize>,
-    closed_loop: Option<ClosedLoopValidator>,
-}
-
-impl TrainSources {
-    pub fn data(&self) -> TrainData<'_> {
-        TrainData {
-            store_key: &self.store_key,
-            ds: &self.ds,
-            validation: &self.validation,
-            closed_loop: self.closed_loop.as_ref().map(|v| v as _),
-            scores: &self.scores,
-        }
-    }
-}
+use crate::stages::featurize::featurize_stage;
+use crate::stages::train::{train_runs, TrainSources, AGENTS};
 
 /// The finished store, the scores of the suite (scoring runs here if it has not yet) and
 /// the validation scenarios.
 pub(super) fn store_and_scores(ctx: &Context, device: tch::Device) -> anyhow::Result<TrainSources> {
     let (index, events) = load_index(ctx)?;
     let (store_dir, ds) = featurize_stage(&ctx.work, &index, &ctx.cfg.featurize)?;
-    let store_key = store_key(&store_dir);
-    let inputs = ScoreInputs::for_suite(
+    TrainSources::build(
         &ctx.cfg,
         &ctx.work,
-        &store_key,
-        &ds,
+        &store_dir,
+        ds,
         &index,
         events.as_deref(),
         device,
-    );
-    let scores = score_stage(&inputs, &[scoring::ScoreKind::Hybrid])?;
-    let validation = validation_rows(&index, &ds);
-    let closed_loop = ClosedLoopValidator::for_index(&index, &ctx.cfg.train, &ctx.cfg.eval)?;
-    Ok(TrainSources {
-        ds,
-        store_key,
-        scores,
-        validation,
-        closed_loop,
-    })
+    )
 }
 
 pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {

@@ -12,10 +12,13 @@ use features::store::Dataset;
 use learn::train::{train, ClosedLoopValidation, Outcome, TrainInputs, TrainSpec};
 use scoring::{Level, ScoreKind};
 
-use super::score::Scores;
+use super::data::Index;
+use super::featurize::{store_key, validation_rows};
+use super::score::{score_stage, ScoreInputs, Scores};
 use super::{json, stable_hash};
-use crate::config::TrainSection;
+use crate::config::{SuiteConfig, TrainSection};
 use crate::progress;
+use crate::validation::ClosedLoopValidator;
 
 /// How an agent's batches are drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -104,6 +107,52 @@ pub struct TrainData<'a> {
     /// Closed-loop validation on the validation scenarios (`None`: off).
     pub closed_loop: Option<&'a dyn ClosedLoopValidation>,
     pub scores: &'a Scores,
+}
+
+/// What training reads, owned ([`TrainData`] borrows it): the store and its key, the scores,
+/// the store rows of the validation scenarios and the closed-loop validator.
+pub struct TrainSources {
+    pub store_key: String,
+    pub ds: Dataset,
+    pub scores: Scores,
+    pub validation: Vec<usize>,
+    pub closed_loop: Option<ClosedLoopValidator>,
+}
+
+impl TrainSources {
+    /// Scores the featurized store (or finds the cached scores) and builds the validator.
+    pub fn build(
+        cfg: &SuiteConfig,
+        work: &Path,
+        store_dir: &Path,
+        ds: Dataset,
+        index: &Index,
+        events_csv: Option<&Path>,
+        device: tch::Device,
+    ) -> anyhow::Result<Self> {
+        let store_key = store_key(store_dir);
+        let inputs = ScoreInputs::for_suite(cfg, work, &store_key, &ds, index, events_csv, device);
+        let scores = score_stage(&inputs, &[ScoreKind::Hybrid])?;
+        let validation = validation_rows(index, &ds);
+        let closed_loop = ClosedLoopValidator::for_index(index, &cfg.train, &cfg.eval)?;
+        Ok(Self {
+            store_key,
+            ds,
+            scores,
+            validation,
+            closed_loop,
+        })
+    }
+
+    pub fn data(&self) -> TrainData<'_> {
+        TrainData {
+            store_key: &self.store_key,
+            ds: &self.ds,
+            validation: &self.validation,
+            closed_loop: self.closed_loop.as_ref().map(|v| v as _),
+            scores: &self.scores,
+        }
+    }
 }
 
 /// Trains (or resumes, or finds finished) one agent for one seed; returns its run folder.
