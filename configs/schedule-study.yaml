@@ -14,12 +14,13 @@ variants:
     note: "the BC ramp over 83 % of the run (quick's share); plain CQL has no ramp and is left out"
     agents: [CQL+BC, CQL-HS, CQL-E, CQL-AR]
     train: { cql: { bc_ramp_steps: 1328 } }
+  - name: steps-3200
+    note: "twice the updates, the ramp still 40 % of the run; plain CQL, flat by 1,600 updates, is left out"
+    agents: [CQL+BC, CQL-HS, CQL-E, CQL-AR]
+    train: { cql: { steps: 3200, bc_ramp_steps: 1280 }, validate_every: 320, checkpoint_every: 320 }
   - name: batch-128
     note: "half the batch, the same number of updates (half the transitions seen)"
     train: { cql: { batch_size: 128 } }
   - name: lr-half
     note: "both learning rates halved"
     train: { cql: { actor_lr: 0.00005, critic_lr: 0.00015 } }
-  - name: steps-3200
-    note: "twice the updates, the ramp still 40 % of the run"
-    train: { cql: { steps: 3200, bc_ramp_steps: 1280 }, validate_every: 320, checkpoint_every: 320 }
