@@ -6,7 +6,7 @@
 
 use std::fmt::Write;
 
-use crate::metrics::{Metric, OffroadClauses, Protocol};
+use crate::metrics::{Metric, Protocol};
 use crate::EpisodeRecord;
 
 /// One agent's clause counts.
@@ -49,12 +49,7 @@ pub fn clause_rows(records: &[EpisodeRecord]) -> Vec<ClauseRow> {
         for (n, t) in row.fired.iter_mut().zip(steps) {
             *n += usize::from(t.is_some());
         }
-        row.edge_only += usize::from(
-            c == OffroadClauses {
-                edge_near: c.edge_near,
-                ..Default::default()
-            } && c.edge_near.is_some(),
-        );
+        row.edge_only += usize::from(matches!(steps, [None, Some(_), None]));
     }
     rows
 }

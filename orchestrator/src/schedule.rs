@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{SuiteConfig, TrainSection};
 use crate::convergence::{self, Convergence};
 use crate::curves::AgentRuns;
-use crate::stages::train::{train_runs, AgentDef, AGENTS};
+use crate::stages::train::{agent_def, train_runs, AgentDef};
 use crate::suite::{prepare_training, SuitePaths};
 
 /// What to train: agents, seeds and the schedule variants.
@@ -84,17 +84,7 @@ pub fn patched(base: &TrainSection, variant: &Variant) -> anyhow::Result<TrainSe
 }
 
 fn agent_defs(names: &[String]) -> anyhow::Result<Vec<&'static AgentDef>> {
-    names
-        .iter()
-        .map(|n| {
-            AGENTS.iter().find(|a| a.name == n).with_context(|| {
-                format!(
-                    "unknown agent `{n}` (agents: {})",
-                    AGENTS.map(|a| a.name).join(", ")
-                )
-            })
-        })
-        .collect()
+    names.iter().map(|n| agent_def(n)).collect()
 }
 
 /// One variant's trained runs and their convergence.

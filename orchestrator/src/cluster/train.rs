@@ -1,11 +1,11 @@
 //! `shard train` (one agent, one seed: a GPU task on a cluster) and `shard plan`.
 
-use anyhow::{bail, Context as _};
+use anyhow::Context as _;
 
 use super::index::load_index;
 use super::Context;
 use crate::stages::featurize::featurize_stage;
-use crate::stages::train::{train_runs, TrainSources, AGENTS};
+use crate::stages::train::{agent_def, train_runs, TrainSources, AGENTS};
 
 /// The finished store, the scores of the suite (scoring runs here if it has not yet) and
 /// the validation scenarios.
@@ -24,12 +24,7 @@ pub(super) fn store_and_scores(ctx: &Context, device: tch::Device) -> anyhow::Re
 }
 
 pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
-    let Some(def) = AGENTS.iter().find(|a| a.name == agent) else {
-        bail!(
-            "unknown agent `{agent}` (agents: {})",
-            AGENTS.map(|a| a.name).join(", ")
-        );
-    };
+    let def = agent_def(agent)?;
     let device = learn::device::select(&ctx.cfg.train.device)?;
     let sources = store_and_scores(ctx, device)?;
     // The arrangement of `run-suite` (one libtorch thread per CPU run), so the weights match.

@@ -109,6 +109,16 @@ pub struct TrainData<'a> {
     pub scores: &'a Scores,
 }
 
+/// The agent of a table name, or an error listing the names.
+pub fn agent_def(name: &str) -> anyhow::Result<&'static AgentDef> {
+    AGENTS.iter().find(|a| a.name == name).with_context(|| {
+        format!(
+            "unknown agent `{name}` (agents: {})",
+            AGENTS.map(|a| a.name).join(", ")
+        )
+    })
+}
+
 /// What training reads, owned ([`TrainData`] borrows it): the store and its key, the scores,
 /// the store rows of the validation scenarios and the closed-loop validator.
 pub struct TrainSources {
