@@ -31,6 +31,18 @@ pub trait StepBackend {
         cfg: &RolloutConfig,
     ) -> std::result::Result<Vec<Episode>, BackendError>;
 
+    /// The objects (`[scene][object]`) that `cfg.sim_agents` control in each of `scenes`,
+    /// as this backend decides it; `None` when the backend does not say. Parity compares
+    /// it between backends.
+    fn controlled_objects(
+        &mut self,
+        scenes: &[Arc<Scene>],
+        cfg: &RolloutConfig,
+    ) -> std::result::Result<Option<Vec<Vec<bool>>>, BackendError> {
+        let _ = (scenes, cfg);
+        Ok(None)
+    }
+
     /// Seconds the last [`StepBackend::rollout_batch`] spent compiling (a JIT backend's
     /// first call per batch shape); excluded from its measured speed.
     fn compile_seconds(&self) -> f64 {
@@ -63,5 +75,18 @@ impl StepBackend for NativeBackend {
         cfg: &RolloutConfig,
     ) -> std::result::Result<Vec<Episode>, BackendError> {
         Ok(rollout_batch(scenes, policy, cfg)?)
+    }
+
+    fn controlled_objects(
+        &mut self,
+        scenes: &[Arc<Scene>],
+        cfg: &RolloutConfig,
+    ) -> std::result::Result<Option<Vec<Vec<bool>>>, BackendError> {
+        Ok(Some(
+            scenes
+                .iter()
+                .map(|s| cfg.sim_agents.controlled_objects(s))
+                .collect(),
+        ))
     }
 }

@@ -4,12 +4,15 @@
 //! Per scenario and step (the reset step 10, then 11..=90) it records the SDC's pose
 //! difference, the largest pose difference over the objects valid in both, the objects
 //! whose validity differs, and per Waymax metric the objects whose (value, valid) differ
-//! (log divergence: the largest absolute difference). The verdict applies the
+//! (log divergence: the largest absolute difference). Per scenario and object it records
+//! whether each backend's sim agents control it and the largest pose, heading and
+//! velocity differences over the steps (`parity_objects.csv`). The verdict applies the
 //! simulator's tolerances: pose within 1e-3 m and 1e-4 rad, velocity within 1e-3 m/s,
-//! 0/1 metrics exact.
+//! 0/1 metrics exact, the same controlled objects.
 
 use std::io::Write;
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -18,7 +21,7 @@ use sim::env::EPISODE_STEPS;
 use sim::geometry::angle_diff_abs;
 use sim::metrics::{MetricResult, MetricSet, StepMetrics};
 use sim::rollout::{Episode, RolloutConfig};
-use sim::state::Trajectory;
+use sim::state::{Scene, Trajectory};
 use womd::Scenario;
 
 use crate::backend::StepBackend;
@@ -63,6 +66,43 @@ pub struct StepDiff {
     pub sdc_flag_mismatch: bool,
 }
 
+/// The differences of one object over the compared steps of one episode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectDiff {
+    pub scenario_id: String,
+    pub object: usize,
+    pub is_sdc: bool,
+    /// Whether each backend's sim agents control the object (None: the backend does not say).
+    pub controlled: [Option<bool>; 2],
+    /// Controlled, and brought in by the log after the reset step (see
+    /// [`injected_while_controlled`]): reported, left out of the verdict.
+    pub injected_while_controlled: bool,
+    /// Steps at which the object is valid in both.
+    pub steps_valid: usize,
+    /// Steps at which it is valid in one trajectory and not the other.
+    pub valid_mismatch_steps: usize,
+    pub max_pos_m: f64,
+    pub max_yaw_rad: f64,
+    pub max_vel_mps: f64,
+    /// The first step whose pose or velocity difference is beyond tolerance, or whose
+    /// validity differs.
+    pub first_step_beyond: Option<usize>,
+}
+
+impl ObjectDiff {
+    /// Whether the backends disagree on who controls it.
+    pub fn controlled_mismatch(&self) -> bool {
+        matches!(self.controlled, [Some(a), Some(b)] if a != b)
+    }
+
+    /// Beyond tolerance in pose, velocity, validity or control (an object injected while
+    /// controlled is judged on its control only).
+    pub fn beyond_tolerance(&self) -> bool {
+        (self.first_step_beyond.is_some() && !self.injected_while_controlled)
+            || self.controlled_mismatch()
+    }
+}
+
 /// One backend's timing on the parity episodes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Timing {
@@ -94,8 +134,21 @@ pub struct ParitySummary {
     pub log_divergence_valid_mismatches: usize,
     pub max_log_divergence_abs: f64,
     pub sdc_flag_mismatch_steps: usize,
+    /// Objects each backend's sim agents control, summed over the episodes (None: the
+    /// backend does not say).
+    pub controlled: [Option<usize>; 2],
+    /// Objects whose control differs between the backends.
+    pub controlled_mismatches: usize,
+    /// Objects (over all episodes) with a pose, velocity, validity or control difference
+    /// beyond tolerance.
+    pub objects_beyond_tolerance: usize,
+    /// Objects [`injected_while_controlled`] (left out of the verdict), and the largest
+    /// pose and velocity differences among them.
+    pub injected_controlled_objects: usize,
+    pub injected_max_pos_m: f64,
+    pub injected_max_vel_mps: f64,
     /// Poses within [`POSE_TOL_M`] / [`YAW_TOL_RAD`], log divergence within
-    /// [`LOG_DIVERGENCE_TOL_M`], no validity or 0/1 metric mismatch.
+    /// [`LOG_DIVERGENCE_TOL_M`], no validity, 0/1 metric or control mismatch.
     pub within_tolerance: bool,
 }
 
@@ -109,13 +162,24 @@ pub struct ParityReport {
     pub skipped: Vec<(String, String)>,
     #[serde(skip)]
     pub steps: Vec<StepDiff>,
+    #[serde(skip)]
+    pub objects: Vec<ObjectDiff>,
 }
 
-fn flag_mismatch(a: &Option<MetricResult>, b: &Option<MetricResult>) -> (usize, bool, bool) {
+/// Whether object `o` is left out of the step comparison.
+fn left_out(skip: &[bool], o: usize) -> bool {
+    skip.get(o).copied().unwrap_or(false)
+}
+
+fn flag_mismatch(
+    a: &Option<MetricResult>,
+    b: &Option<MetricResult>,
+    skip: &[bool],
+) -> (usize, bool, bool) {
     match (a, b) {
         (Some(a), Some(b)) => {
             let mut n = 0;
-            for i in 0..a.value.len().min(b.value.len()) {
+            for i in (0..a.value.len().min(b.value.len())).filter(|&i| !left_out(skip, i)) {
                 let differs = a.valid[i] != b.valid[i] || (a.valid[i] && a.value[i] != b.value[i]);
                 n += differs as usize;
             }
@@ -138,6 +202,7 @@ fn sdc_flag_differs(a: &Option<MetricResult>, b: &Option<MetricResult>, sdc: usi
 fn diff_step(
     id: &str,
     sdc: usize,
+    skip: &[bool],
     (ta, tb): (&Trajectory, &Trajectory),
     (ma, mb): (&StepMetrics, &StepMetrics),
 ) -> Result<StepDiff> {
@@ -180,7 +245,7 @@ fn diff_step(
         log_divergence_max_abs: 0.0,
         sdc_flag_mismatch: false,
     };
-    for o in 0..ta.num_objects {
+    for o in (0..ta.num_objects).filter(|&o| !left_out(skip, o)) {
         let (pos, yaw, vel, va, vb) = pose(o);
         if va != vb {
             d.valid_mismatch += 1;
@@ -207,7 +272,7 @@ fn diff_step(
             &mb.kinematic_infeasibility,
         ),
     ] {
-        let (n, _, one_sided) = flag_mismatch(a, b);
+        let (n, _, one_sided) = flag_mismatch(a, b, skip);
         if one_sided {
             return Err(missing(name));
         }
@@ -217,7 +282,7 @@ fn diff_step(
         || sdc_flag_differs(&ma.offroad, &mb.offroad, sdc);
     match (&ma.log_divergence, &mb.log_divergence) {
         (Some(a), Some(b)) => {
-            for i in 0..a.value.len().min(b.value.len()) {
+            for i in (0..a.value.len().min(b.value.len())).filter(|&i| !left_out(skip, i)) {
                 if a.valid[i] != b.valid[i] {
                     d.log_divergence_valid_mismatch += 1;
                 } else if a.valid[i] {
@@ -232,8 +297,9 @@ fn diff_step(
     Ok(d)
 }
 
-/// Step-by-step differences of two rollouts of the same scenes (same order).
-pub fn compare_episodes(a: &[Episode], b: &[Episode]) -> Result<Vec<StepDiff>> {
+/// Step-by-step differences of two rollouts of the same scenes (same order), leaving out
+/// the objects marked in `skip[episode]` (an empty or short list leaves out none).
+pub fn compare_episodes(a: &[Episode], b: &[Episode], skip: &[Vec<bool>]) -> Result<Vec<StepDiff>> {
     if a.len() != b.len() {
         return Err(EvalError::Input(format!(
             "backends returned {} and {} episodes",
@@ -244,8 +310,10 @@ pub fn compare_episodes(a: &[Episode], b: &[Episode]) -> Result<Vec<StepDiff>> {
     let per_episode: Vec<Result<Vec<StepDiff>>> = a
         .par_iter()
         .zip(b.par_iter())
-        .map(|(ea, eb)| {
+        .enumerate()
+        .map(|(e, (ea, eb))| {
             let id = &ea.scenario_id;
+            let skip = skip.get(e).map_or(&[][..], Vec::as_slice);
             if eb.scenario_id != *id || ea.steps.len() != eb.steps.len() {
                 return Err(EvalError::Input(format!(
                     "episode {id}: backends disagree on the scenario or the number of steps"
@@ -255,7 +323,7 @@ pub fn compare_episodes(a: &[Episode], b: &[Episode]) -> Result<Vec<StepDiff>> {
             let trajs = (&ea.state.sim, &eb.state.sim);
             std::iter::once((&ea.initial, &eb.initial))
                 .chain(ea.steps.iter().zip(eb.steps.iter()))
-                .map(|m| diff_step(id, sdc, trajs, m))
+                .map(|m| diff_step(id, sdc, skip, trajs, m))
                 .collect()
         })
         .collect();
@@ -266,10 +334,94 @@ pub fn compare_episodes(a: &[Episode], b: &[Episode]) -> Result<Vec<StepDiff>> {
     Ok(out)
 }
 
-/// The verdict over `steps`.
-pub fn summarize(steps: &[StepDiff], episodes: usize) -> ParitySummary {
+fn within(pos: f64, yaw: f64, vel: f64) -> bool {
+    pos <= POSE_TOL_M && yaw <= YAW_TOL_RAD && vel <= VEL_TOL_MPS
+}
+
+/// The objects of one scene that the sim agents control (`controlled`) and that its log
+/// brings in after `reset_step` (invalid there, valid at a later step). For them Waymax's
+/// `StateDynamics` writes its sim agent's update of an invalid object, the −1 fill
+/// (x = y = yaw = −1, velocity (−1, −1)), with the log's validity, so they appear at
+/// (−1, −1) and are driven by IDM from there; the native simulator injects them at their
+/// logged pose. This intended difference is reported per object and left out of the
+/// verdict (docs/waymax-backend.md).
+pub fn injected_while_controlled(
+    log: &Trajectory,
+    controlled: &[bool],
+    reset_step: usize,
+) -> Vec<bool> {
+    (0..log.num_objects)
+        .map(|o| {
+            controlled.get(o).copied().unwrap_or(false)
+                && reset_step < log.num_steps
+                && !log.valid[log.idx(o, reset_step)]
+                && (reset_step + 1..log.num_steps).any(|t| log.valid[log.idx(o, t)])
+        })
+        .collect()
+}
+
+/// Per-object differences of two rollouts of the same scenes over the compared steps
+/// (the reset step, then every stepped one), with each backend's controlled objects and
+/// the objects [`injected_while_controlled`] (`injected[episode]`).
+pub fn compare_objects(
+    a: &[Episode],
+    b: &[Episode],
+    controlled: [Option<&[Vec<bool>]>; 2],
+    injected: &[Vec<bool>],
+) -> Vec<ObjectDiff> {
+    let mut out = Vec::new();
+    for (e, (ea, eb)) in a.iter().zip(b).enumerate() {
+        let (ta, tb) = (&ea.state.sim, &eb.state.sim);
+        let first = ea.initial.timestep;
+        let last = ea.steps.last().map_or(first, |m| m.timestep);
+        let sdc = ea.state.scene.sdc_index();
+        for o in 0..ta.num_objects.min(tb.num_objects) {
+            let mut d = ObjectDiff {
+                scenario_id: ea.scenario_id.clone(),
+                object: o,
+                is_sdc: o == sdc,
+                controlled: controlled.map(|c| c.and_then(|c| c.get(e)?.get(o).copied())),
+                injected_while_controlled: injected.get(e).is_some_and(|v| left_out(v, o)),
+                steps_valid: 0,
+                valid_mismatch_steps: 0,
+                max_pos_m: 0.0,
+                max_yaw_rad: 0.0,
+                max_vel_mps: 0.0,
+                first_step_beyond: None,
+            };
+            for t in first..=last {
+                let (sa, sb) = (ta.kinematic(o, t), tb.kinematic(o, t));
+                let ok = if sa.valid != sb.valid {
+                    d.valid_mismatch_steps += 1;
+                    false
+                } else if sa.valid {
+                    d.steps_valid += 1;
+                    let pos = (sa.x as f64 - sb.x as f64).hypot(sa.y as f64 - sb.y as f64);
+                    let vel = (sa.vel_x as f64 - sb.vel_x as f64)
+                        .hypot(sa.vel_y as f64 - sb.vel_y as f64);
+                    let yaw = angle_diff_abs(sa.yaw as f64, sb.yaw as f64);
+                    d.max_pos_m = d.max_pos_m.max(pos);
+                    d.max_yaw_rad = d.max_yaw_rad.max(yaw);
+                    d.max_vel_mps = d.max_vel_mps.max(vel);
+                    within(pos, yaw, vel)
+                } else {
+                    true
+                };
+                if !ok && d.first_step_beyond.is_none() {
+                    d.first_step_beyond = Some(t);
+                }
+            }
+            out.push(d);
+        }
+    }
+    out
+}
+
+/// The verdict over `steps` and `objects`.
+pub fn summarize(steps: &[StepDiff], objects: &[ObjectDiff], episodes: usize) -> ParitySummary {
     let max = |f: fn(&StepDiff) -> f64| steps.iter().map(f).fold(0.0, f64::max);
     let sum = |f: fn(&StepDiff) -> usize| steps.iter().map(f).sum::<usize>();
+    let injected = objects.iter().filter(|d| d.injected_while_controlled);
     let mut s = ParitySummary {
         episodes,
         steps: steps.len(),
@@ -286,6 +438,17 @@ pub fn summarize(steps: &[StepDiff], episodes: usize) -> ParitySummary {
         log_divergence_valid_mismatches: sum(|d| d.log_divergence_valid_mismatch),
         max_log_divergence_abs: max(|d| d.log_divergence_max_abs),
         sdc_flag_mismatch_steps: steps.iter().filter(|d| d.sdc_flag_mismatch).count(),
+        controlled: [0, 1].map(|k| {
+            objects
+                .iter()
+                .map(|d| d.controlled[k].map(usize::from))
+                .sum::<Option<usize>>()
+        }),
+        controlled_mismatches: objects.iter().filter(|d| d.controlled_mismatch()).count(),
+        objects_beyond_tolerance: objects.iter().filter(|d| d.beyond_tolerance()).count(),
+        injected_controlled_objects: injected.clone().count(),
+        injected_max_pos_m: injected.clone().map(|d| d.max_pos_m).fold(0.0, f64::max),
+        injected_max_vel_mps: injected.map(|d| d.max_vel_mps).fold(0.0, f64::max),
         within_tolerance: false,
     };
     s.within_tolerance = s.max_pos_m <= POSE_TOL_M
@@ -296,8 +459,22 @@ pub fn summarize(steps: &[StepDiff], episodes: usize) -> ParitySummary {
         && s.overlap_mismatches == 0
         && s.offroad_mismatches == 0
         && s.kinematic_infeasibility_mismatches == 0
-        && s.log_divergence_valid_mismatches == 0;
+        && s.log_divergence_valid_mismatches == 0
+        && s.controlled_mismatches == 0;
     s
+}
+
+fn controlled_objects(
+    backend: &mut dyn StepBackend,
+    scenes: &[Arc<Scene>],
+    cfg: &RolloutConfig,
+) -> Result<Option<Vec<Vec<bool>>>> {
+    backend
+        .controlled_objects(scenes, cfg)
+        .map_err(|source| EvalError::Backend {
+            backend: backend.name().to_string(),
+            source,
+        })
 }
 
 fn timed(
@@ -344,6 +521,7 @@ pub fn run_parity(
     let need_ctx = matches!(driver, SdcDriver::Policy(_));
     let mut skipped = Vec::new();
     let mut steps = Vec::new();
+    let mut objects = Vec::new();
     let mut episodes = 0;
     // Slots: a with metrics, b with metrics, a stepping only, b stepping only (summed
     // over batches; by position, since two backends may share a name).
@@ -382,7 +560,32 @@ pub fn run_parity(
         };
         let (ea, ta) = timed(a, &ready, &mut driver, &with_metrics, cfg.batch_size)?;
         let (eb, tb) = timed(b, &ready, &mut driver, &with_metrics, cfg.batch_size)?;
-        steps.extend(compare_episodes(&ea, &eb)?);
+        let scenes: Vec<Arc<Scene>> = ready.iter().map(|p| Arc::clone(&p.scene)).collect();
+        let ca = controlled_objects(a, &scenes, &with_metrics)?;
+        let cb = controlled_objects(b, &scenes, &with_metrics)?;
+        let injected: Vec<Vec<bool>> = scenes
+            .iter()
+            .enumerate()
+            .map(|(e, scene)| {
+                let either: Vec<bool> = (0..scene.num_objects())
+                    .map(|o| {
+                        [&ca, &cb].iter().any(|c| {
+                            c.as_ref()
+                                .and_then(|c| c.get(e)?.get(o).copied())
+                                .unwrap_or(false)
+                        })
+                    })
+                    .collect();
+                injected_while_controlled(&scene.log, &either, sim::env::INIT_STEPS - 1)
+            })
+            .collect();
+        steps.extend(compare_episodes(&ea, &eb, &injected)?);
+        objects.extend(compare_objects(
+            &ea,
+            &eb,
+            [ca.as_deref(), cb.as_deref()],
+            &injected,
+        ));
         episodes += ea.len();
         add_timing(0, ta);
         add_timing(1, tb);
@@ -401,10 +604,11 @@ pub fn run_parity(
     }
     Ok(ParityReport {
         backends: [a.name().to_string(), b.name().to_string()],
-        summary: summarize(&steps, episodes),
+        summary: summarize(&steps, &objects, episodes),
         timings,
         skipped,
         steps,
+        objects,
     })
 }
 
@@ -434,6 +638,42 @@ pub fn write_steps_csv(path: &Path, steps: &[StepDiff]) -> Result<()> {
             d.log_divergence_valid_mismatch,
             d.log_divergence_max_abs,
             d.sdc_flag_mismatch as u8
+        ));
+    }
+    f.write_all(text.as_bytes()).map_err(io_err(path))?;
+    f.flush().map_err(io_err(path))
+}
+
+/// Writes the per-object differences as CSV (`controlled_*`: 1, 0, or empty when the
+/// backend does not say; `first_step_beyond`: empty when within tolerance throughout).
+pub fn write_objects_csv(
+    path: &Path,
+    objects: &[ObjectDiff],
+    backends: &[String; 2],
+) -> Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(io_err(path))?);
+    let mut text = format!(
+        "scenario_id,object,is_sdc,controlled_{},controlled_{},injected_while_controlled,steps_valid,\
+         valid_mismatch_steps,max_pos_m,max_yaw_rad,max_vel_mps,first_step_beyond\n",
+        crate::table::csv_field(&backends[0]),
+        crate::table::csv_field(&backends[1]),
+    );
+    let flag = |c: Option<bool>| c.map_or(String::new(), |c| u8::from(c).to_string());
+    for d in objects {
+        text.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{:e},{:e},{:e},{}\n",
+            crate::table::csv_field(&d.scenario_id),
+            d.object,
+            u8::from(d.is_sdc),
+            flag(d.controlled[0]),
+            flag(d.controlled[1]),
+            u8::from(d.injected_while_controlled),
+            d.steps_valid,
+            d.valid_mismatch_steps,
+            d.max_pos_m,
+            d.max_yaw_rad,
+            d.max_vel_mps,
+            d.first_step_beyond.map_or(String::new(), |t| t.to_string()),
         ));
     }
     f.write_all(text.as_bytes()).map_err(io_err(path))?;

@@ -12,7 +12,7 @@ use eval::backend::{BackendError, StepBackend};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use sim::agents::{BatchPolicy, SimAgents};
+use sim::agents::{BatchPolicy, IdmParams, SimAgents};
 use sim::metrics::{MetricResult, MetricSet, StepMetrics};
 use sim::rollout::{Episode, RolloutConfig};
 use sim::state::{Scene, SimState, Trajectory};
@@ -42,6 +42,25 @@ fn metric_names(set: MetricSet) -> Vec<&'static str> {
     .into_iter()
     .filter_map(|(on, name)| on.then_some(name))
     .collect()
+}
+
+/// The name `py_eval.rollout` gives `agents`: log replay, or Waymax's own
+/// `IDMRoutePolicy` with its defaults (the native `idm` agents' [`IdmParams::default`]).
+fn sim_agents_name(agents: &SimAgents) -> Result<&'static str> {
+    match agents {
+        SimAgents::LogReplay => Ok("log_replay"),
+        SimAgents::Idm(p) if *p == IdmParams::default() => Ok("idm"),
+        SimAgents::Idm(_) => Err(PyEvalError::SimAgents {
+            asked: agents.name(),
+            reason: "Waymax's IDMRoutePolicy runs here with its own defaults only \
+                     (v0 30 m/s, s0 2 m, T 2 s, a 2 m/s², b 4 m/s², δ 4, 10 m look-ahead)",
+        }),
+        SimAgents::ConstantVelocity => Err(PyEvalError::SimAgents {
+            asked: agents.name(),
+            reason: "the Waymax backend runs the other objects on log replay or Waymax's \
+                     IDMRoutePolicy",
+        }),
+    }
 }
 
 /// The array `name` of a returned dict, checked to have `len` elements.
@@ -263,15 +282,7 @@ impl WaymaxBackend {
         policy: &mut dyn BatchPolicy,
         cfg: &RolloutConfig,
     ) -> Result<Vec<Episode>> {
-        if cfg.sim_agents != SimAgents::LogReplay {
-            return Err(PyEvalError::Unsupported(format!(
-                "the Waymax backend runs the other objects on log replay only (asked for {:?}): \
-                 Waymax's IDM agent moves objects with its state dynamics, while the native \
-                 `idm` sim agents mirror the published IDM formula on the bicycle-model step; \
-                 use --backend native for --sim-agents idm",
-                cfg.sim_agents
-            )));
-        }
+        let sim_agents = sim_agents_name(&cfg.sim_agents)?;
         if scenes.is_empty() {
             return Ok(Vec::new());
         }
@@ -293,7 +304,7 @@ impl WaymaxBackend {
             let r = self
                 .rollout_class
                 .bind(py)
-                .call1((arrays, names, controls_sdc))
+                .call1((arrays, names, controls_sdc, sim_agents))
                 .map_err(|e| py_error(py, "building the Waymax state", e))?;
             let out = r
                 .call_method0("reset")
@@ -325,27 +336,23 @@ impl WaymaxBackend {
         for _ in 0..cfg.num_steps {
             let t = states[0].timestep;
             if t + 1 >= states[0].sim.num_steps {
-                return Err(PyEvalError::Unsupported(
-                    SimError::PastEnd {
-                        scenario_id: states[0].scene.scenario_id.clone(),
-                        timestep: t,
-                        num_steps: states[0].sim.num_steps,
-                    }
-                    .to_string(),
-                ));
+                return Err(SimError::PastEnd {
+                    scenario_id: states[0].scene.scenario_id.clone(),
+                    timestep: t,
+                    num_steps: states[0].sim.num_steps,
+                }
+                .into());
             }
             let actions: Vec<Option<Action>> = if controls_sdc {
                 let refs: Vec<&SimState> = states.iter().collect();
                 let a = policy.act(&refs);
                 if a.len() != batch {
-                    return Err(PyEvalError::Unsupported(
-                        SimError::PolicyActions {
-                            expected: batch,
-                            got: a.len(),
-                            timestep: t,
-                        }
-                        .to_string(),
-                    ));
+                    return Err(SimError::PolicyActions {
+                        expected: batch,
+                        got: a.len(),
+                        timestep: t,
+                    }
+                    .into());
                 }
                 a.into_iter().map(Some).collect()
             } else {
@@ -397,6 +404,33 @@ impl WaymaxBackend {
     }
 }
 
+impl WaymaxBackend {
+    /// The objects Waymax's sim agents control in each of `scenes` (`[B][N]`), from
+    /// the same function the rollout merges them with.
+    fn controlled(&self, scenes: &[Arc<Scene>], agents: &SimAgents) -> Result<Vec<Vec<bool>>> {
+        let sim_agents = sim_agents_name(agents)?;
+        if scenes.is_empty() {
+            return Ok(Vec::new());
+        }
+        let (batch, n) = (scenes.len(), scenes[0].num_objects());
+        Python::attach(|py| {
+            let arrays = to_pydict(py, scenes)?;
+            let module = py
+                .import("py_eval.rollout")
+                .map_err(|e| py_error(py, "importing py_eval.rollout", e))?;
+            let out = module
+                .call_method1("controlled_objects", (arrays, sim_agents))
+                .map_err(|e| py_error(py, "Waymax's controlled objects", e))?;
+            let d = PyDict::new(py);
+            d.set_item("controlled", out)
+                .map_err(|e| py_error(py, "Waymax's controlled objects", e))?;
+            let a = item::<bool>(&d, "controlled", batch * n)?;
+            let v = slice(&a, "controlled")?;
+            Ok(v.chunks(n).map(<[bool]>::to_vec).collect())
+        })
+    }
+}
+
 impl StepBackend for WaymaxBackend {
     fn name(&self) -> &str {
         WAYMAX
@@ -409,6 +443,14 @@ impl StepBackend for WaymaxBackend {
         cfg: &RolloutConfig,
     ) -> std::result::Result<Vec<Episode>, BackendError> {
         Ok(self.rollout(scenes, policy, cfg)?)
+    }
+
+    fn controlled_objects(
+        &mut self,
+        scenes: &[Arc<Scene>],
+        cfg: &RolloutConfig,
+    ) -> std::result::Result<Option<Vec<Vec<bool>>>, BackendError> {
+        Ok(Some(self.controlled(scenes, &cfg.sim_agents)?))
     }
 
     fn compile_seconds(&self) -> f64 {

@@ -55,9 +55,16 @@ pub enum PyEvalError {
     /// What Python returned does not have the expected shape or type.
     #[error("py_eval returned {what}: {reason}")]
     Returned { what: String, reason: String },
-    /// A rollout the Waymax backend does not support.
-    #[error("{0}")]
-    Unsupported(String),
+    /// Sim agents the Waymax backend does not run.
+    #[error("--sim-agents {asked} on the Waymax backend: {reason}; use --backend native for it")]
+    SimAgents {
+        asked: &'static str,
+        reason: &'static str,
+    },
+    /// A rollout that cannot go on (past the log's end, a policy giving the wrong number
+    /// of actions).
+    #[error(transparent)]
+    Sim(#[from] sim::SimError),
 }
 
 /// Result alias of this crate.

@@ -191,28 +191,43 @@ fn sim_agents_move_as_specified() {
         .expect("rollout")
         .remove(0);
     let (sim, log) = (&ep.state.sim, &scene.log);
+    let controlled = cfg.sim_agents.controlled_objects(&scene);
+    assert!(!controlled[sdc]);
+    let mut moved_off_log = 0;
     for o in (0..scene.num_objects()).filter(|&o| o != sdc) {
         if !sim.valid[sim.idx(o, 10)] {
             continue;
         }
+        let logged_yaws: Vec<f32> = (0..log.num_steps)
+            .filter(|&k| log.valid[log.idx(o, k)])
+            .map(|k| log.yaw[log.idx(o, k)])
+            .collect();
         for t in 11..=90 {
             let i = sim.idx(o, t);
             let s = sim.kinematic(o, t);
+            if !controlled[o] {
+                // Objects overlapping another at step 0 are left on log replay.
+                assert_eq!(s, log.kinematic(o, t), "object {o} t {t}");
+                continue;
+            }
+            assert!(s.valid, "a controlled object valid at 10 stays valid");
             assert!(s.speed() <= 30.0 + 1e-3);
-            // IDM agents stay on their logged path (within the path's own sampling).
-            let near = (0..log.num_steps)
-                .filter(|&k| log.valid[log.idx(o, k)])
-                .map(|k| {
-                    let j = log.idx(o, k);
-                    ((log.x[j] - sim.x[i]) as f64).hypot((log.y[j] - sim.y[i]) as f64)
-                })
-                .fold(f64::INFINITY, f64::min);
+            // The heading is always the logged heading of the nearest logged point.
             assert!(
-                near < 5.0,
-                "object {o} t {t} is {near} m from its logged path"
+                logged_yaws.contains(&s.yaw),
+                "object {o} t {t}: yaw {} is no logged yaw",
+                s.yaw
             );
+            let j = log.idx(o, t);
+            if ((log.x[j] - sim.x[i]) as f64).hypot((log.y[j] - sim.y[i]) as f64) > 0.5 {
+                moved_off_log += 1;
+            }
         }
     }
+    assert!(
+        moved_off_log > 0,
+        "IDM agents never left their log-replay positions"
+    );
     // The SDC replays its log, so its divergence stays 0 whatever the agents do.
     assert!(ep
         .steps

@@ -1,18 +1,28 @@
-//! The IDM route policy for reactive sim agents (after Waymax's `IDMRoutePolicy`).
+//! The IDM route policy for reactive sim agents, with the semantics of Waymax's
+//! `IDMRoutePolicy` at its defaults (`waymax/agents/waypoint_following_agent.py`), in
+//! float32; `orchestrator parity --sim-agents idm` checks it against the real Waymax.
 //!
-//! The leader is the first valid object whose box overlaps one of
-//! [`IdmParams::num_lookahead`] copies of the agent's box placed 1, 2, … 10 m ahead
-//! along its heading; the gap s is that look-ahead distance (at least 0.1 m) and
-//! v_lead the lowest speed among the objects hit there. With
-//! s* = s0 + max(0, v·T + v(v − v_lead)/(2√(a·b))) (0 without a leader),
-//! accel = a(1 − (v/v0)^δ − (s*/s)²) and v' = max(0, v + accel·dt). The agent then
-//! advances v'·dt along its own logged path, starting from its projection onto the
-//! closer of the two path segments at the nearest logged point, and stops at the
-//! path's end.
+//! * **Which objects**: every object but the SDC, less those whose logged box overlaps
+//!   another object's logged box at step 0 (Waymax's `PlanningAgentEnvironment` leaves
+//!   them, likely articulated buses or pick-ups, on log replay). Padding and objects
+//!   invalid at step 0 take part in that test with their −1-filled boxes, as in Waymax.
+//! * **Leader**: copies of the agent's current box at 0, 1, …, 10 m ahead along its
+//!   heading; the first copy overlapping another valid object's current box gives the
+//!   gap s (the distance to that copy, 0.1 m when it is the agent's own place) and
+//!   v_lead (the lowest speed among the objects it overlaps).
+//! * **Speed**: s* = s0 + max(0, v·T + v(v − v_lead)/(2√(a·b))) (0 without a leader),
+//!   accel = a(1 − (v/v0)^δ − (s*/s)²), v' = max(0, v + accel·dt).
+//! * **Move**: the agent advances (v + v')/2·dt along its current heading, and the point
+//!   is projected onto the line through the nearest valid logged point (over the whole
+//!   log) along that point's logged heading, which becomes the new heading. The new
+//!   velocity is v' along the *current* heading; once the nearest logged point is the
+//!   last valid one (within 5 cm), or farther than 5 m, the velocity is kept instead
+//!   and the agent keeps going along that last line (Waymax's `invalidate_on_end=False`).
+//!   A controlled object valid at t stays valid.
 
 use crate::dynamics::DT;
 use crate::metrics::overlap::{has_overlap_prepared, PreparedBox};
-use crate::state::{KinematicState, SimState};
+use crate::state::{KinematicState, SimState, Trajectory};
 
 /// IDM parameters (Waymax's defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,7 +41,8 @@ pub struct IdmParams {
     pub exponent: f32,
     /// How far ahead the look-ahead boxes reach (m).
     pub lookahead_m: f32,
-    /// Number of look-ahead boxes, evenly spaced up to `lookahead_m`.
+    /// Number of look-ahead boxes ahead of the current one, evenly spaced up to
+    /// `lookahead_m`.
     pub num_lookahead: usize,
 }
 
@@ -50,8 +61,24 @@ impl Default for IdmParams {
     }
 }
 
-/// Minimum gap to the leader used in the IDM formula (m).
-const MIN_GAP_DIVISOR_M: f32 = 0.1;
+/// Gap used when the leader overlaps the agent's own box (m).
+const MIN_GAP_M: f32 = 0.1;
+/// Distance from the last valid logged point at which the end of the log is reached (m).
+const END_OF_LOG_M: f32 = 5e-2;
+/// Distance from the nearest logged point beyond which the agent counts as off its log (m).
+const OFF_LOG_M: f32 = 5.0;
+
+/// Whether the IDM agents control `object`: not the SDC, and its logged box at step 0
+/// overlaps no other object's logged box at step 0.
+pub fn controls(log: &Trajectory, sdc: usize, object: usize) -> bool {
+    if object == sdc {
+        return false;
+    }
+    let own = PreparedBox::new(log.box_at(object, 0));
+    !(0..log.num_objects)
+        .filter(|&j| j != object)
+        .any(|j| has_overlap_prepared(&own, &PreparedBox::new(log.box_at(j, 0))))
+}
 
 /// The leader's gap and speed ahead of `object`, if any.
 pub fn find_leader(state: &SimState, object: usize, p: &IdmParams) -> Option<(f32, f32)> {
@@ -63,19 +90,21 @@ pub fn find_leader(state: &SimState, object: usize, p: &IdmParams) -> Option<(f3
         .filter(|&j| j != object && sim.valid[sim.idx(j, t)])
         .map(|j| (j, PreparedBox::new(sim.box_at(j, t))))
         .collect();
-    for k in 1..=p.num_lookahead {
+    for k in 0..=p.num_lookahead {
         let d = p.lookahead_m * k as f32 / p.num_lookahead as f32;
         let mut ahead = own;
-        ahead.x += d * c;
-        ahead.y += d * s;
-        let ahead = PreparedBox::new(ahead);
+        ahead.x = c.mul_add(d, own.x);
+        ahead.y = s.mul_add(d, own.y);
+        let ahead_box = PreparedBox::new(ahead);
         let lowest = others
             .iter()
-            .filter(|(_, b)| has_overlap_prepared(&ahead, b))
+            .filter(|(_, b)| has_overlap_prepared(&ahead_box, b))
             .map(|(j, _)| sim.kinematic(*j, t).speed())
             .reduce(f32::min);
         if let Some(v_lead) = lowest {
-            return Some((d.max(MIN_GAP_DIVISOR_M), v_lead));
+            let (dx, dy) = (own.x - ahead.x, own.y - ahead.y);
+            let gap = dx.mul_add(dx, dy * dy).sqrt();
+            return Some((if gap == 0.0 { MIN_GAP_M } else { gap }, v_lead));
         }
     }
     None
@@ -103,104 +132,65 @@ pub fn idm_step(state: &SimState, object: usize, p: &IdmParams) -> KinematicStat
     let cur = state.sim.kinematic(object, t);
     let v = cur.speed();
     let accel = idm_accel(v, find_leader(state, object, p), p);
-    let v_new = (v + accel * DT).max(0.0);
-    let path = logged_path(state, object);
-    match advance_along(&path, [cur.x as f64, cur.y as f64], (v_new * DT) as f64) {
-        Some((xy, heading, at_end)) => {
-            let speed = if at_end { 0.0 } else { v_new as f64 };
-            KinematicState {
-                x: xy[0] as f32,
-                y: xy[1] as f32,
-                yaw: heading as f32,
-                vel_x: (speed * heading.cos()) as f32,
-                vel_y: (speed * heading.sin()) as f32,
-                valid: cur.valid,
-            }
-        }
-        // No path to follow (never moved in the log): stay put.
-        None => KinematicState {
-            vel_x: 0.0,
-            vel_y: 0.0,
-            ..cur
-        },
-    }
+    let v_new = DT.mul_add(accel, v).max(0.0);
+    follow_log(state.log(), object, &cur, v, v_new)
 }
 
-/// The object's valid logged positions with repeated points dropped.
-fn logged_path(state: &SimState, object: usize) -> Vec<[f64; 2]> {
-    let log = state.log();
-    let mut path: Vec<[f64; 2]> = Vec::with_capacity(log.num_steps);
-    for t in 0..log.num_steps {
-        let i = log.idx(object, t);
-        if !log.valid[i] {
-            continue;
-        }
-        let p = [log.x[i] as f64, log.y[i] as f64];
-        if path
-            .last()
-            .is_none_or(|q| (p[0] - q[0]).hypot(p[1] - q[1]) > 1e-3)
-        {
-            path.push(p);
-        }
-    }
-    path
+/// The nearest valid logged point of `object` to `(x, y)` (the first on ties) and its
+/// distance; `None` when the object is never valid.
+fn nearest_logged(log: &Trajectory, object: usize, x: f32, y: f32) -> Option<(usize, f32)> {
+    (0..log.num_steps)
+        .filter(|&k| log.valid[log.idx(object, k)])
+        .map(|k| {
+            let i = log.idx(object, k);
+            let (dx, dy) = (log.x[i] - x, log.y[i] - y);
+            (i, dx.mul_add(dx, dy * dy).sqrt())
+        })
+        .fold(None, |best: Option<(usize, f32)>, (i, d)| match best {
+            Some((_, bd)) if bd <= d => best,
+            _ => Some((i, d)),
+        })
 }
 
-/// Moves `dist` metres along `path` from the projection of `from` onto the closer
-/// segment at the nearest path point. Returns the new point, the segment heading and whether the
-/// end was reached; `None` for a path of fewer than two points.
-fn advance_along(path: &[[f64; 2]], from: [f64; 2], dist: f64) -> Option<([f64; 2], f64, bool)> {
-    if path.len() < 2 {
-        return None;
-    }
-    let mut cum = Vec::with_capacity(path.len());
-    let mut acc = 0.0;
-    cum.push(0.0);
-    for w in path.windows(2) {
-        acc += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-        cum.push(acc);
-    }
-    let total = acc;
-    let nearest = (0..path.len())
-        .min_by(|&a, &b| {
-            let da = (path[a][0] - from[0]).hypot(path[a][1] - from[1]);
-            let db = (path[b][0] - from[0]).hypot(path[b][1] - from[1]);
-            da.total_cmp(&db)
-        })
-        .unwrap_or(0);
-    // Project onto whichever segment next to the nearest point is closer.
-    let candidates = [
-        nearest.checked_sub(1),
-        (nearest + 1 < path.len()).then_some(nearest),
-    ];
-    let s_cur = candidates
-        .iter()
-        .flatten()
-        .map(|&seg| {
-            let (a, b) = (path[seg], path[seg + 1]);
-            let len = cum[seg + 1] - cum[seg];
-            let u = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
-            let along = ((from[0] - a[0]) * u[0] + (from[1] - a[1]) * u[1]).clamp(0.0, len);
-            let foot = [a[0] + along * u[0], a[1] + along * u[1]];
-            let dist = (from[0] - foot[0]).hypot(from[1] - foot[1]);
-            (dist, cum[seg] + along)
-        })
-        .min_by(|p, q| p.0.total_cmp(&q.0))
-        .map_or(0.0, |(_, s)| s);
-    let s_new = s_cur + dist;
-    let at_end = s_new >= total;
-    let s_new = s_new.min(total);
-    // Segment containing s_new.
-    let k = match cum.iter().position(|&c| c > s_new) {
-        Some(i) => i.saturating_sub(1).min(path.len() - 2),
-        None => path.len() - 2,
+/// Waymax's move along the log: advance `(v + v_new)/2·dt` along the current heading,
+/// project onto the line of the nearest logged point, take that point's heading.
+fn follow_log(
+    log: &Trajectory,
+    object: usize,
+    cur: &KinematicState,
+    v: f32,
+    v_new: f32,
+) -> KinematicState {
+    let (sin_yaw, cos_yaw) = cur.yaw.sin_cos();
+    let travel = (v_new + v) / 2.0 * DT;
+    let x = travel.mul_add(cos_yaw, cur.x);
+    let y = travel.mul_add(sin_yaw, cur.y);
+    let Some((i, dist)) = nearest_logged(log, object, x, y) else {
+        // Never valid in the log: nothing to follow (Waymax would project onto −1 padding).
+        return KinematicState { x, y, ..*cur };
     };
-    let (a, b) = (path[k], path[k + 1]);
-    let len = cum[k + 1] - cum[k];
-    let f = ((s_new - cum[k]) / len).clamp(0.0, 1.0);
-    let xy = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
-    let heading = (b[1] - a[1]).atan2(b[0] - a[0]);
-    Some((xy, heading, at_end))
+    let last = (0..log.num_steps)
+        .rev()
+        .find(|&k| log.valid[log.idx(object, k)])
+        .map_or(log.idx(object, 0), |k| log.idx(object, k));
+    let (src_x, src_y, src_yaw) = (log.x[i], log.y[i], log.yaw[i]);
+    let (ex, ey) = (log.x[last] - src_x, log.y[last] - src_y);
+    let reached_end = ex.mul_add(ex, ey * ey).sqrt() < END_OF_LOG_M || dist > OFF_LOG_M;
+    let (s, c) = src_yaw.sin_cos();
+    let along = c.mul_add(x - src_x, s * (y - src_y));
+    let (vel_x, vel_y) = if reached_end {
+        (cur.vel_x, cur.vel_y)
+    } else {
+        (v_new * cos_yaw, v_new * sin_yaw)
+    };
+    KinematicState {
+        x: c.mul_add(along, src_x),
+        y: s.mul_add(along, src_y),
+        yaw: src_yaw,
+        vel_x,
+        vel_y,
+        valid: cur.valid,
+    }
 }
 
 #[cfg(test)]
@@ -220,18 +210,79 @@ mod tests {
         assert!(a < -100.0);
     }
 
+    /// One object whose log runs along +x at 1 m per step from x = 0, valid 0..n.
+    fn straight_log(n: usize) -> Trajectory {
+        let mut log = Trajectory::filled_invalid(1, n);
+        for t in 0..n {
+            log.set_kinematic(
+                0,
+                t,
+                &KinematicState {
+                    x: t as f32,
+                    y: 0.0,
+                    yaw: 0.0,
+                    vel_x: 10.0,
+                    vel_y: 0.0,
+                    valid: true,
+                },
+            );
+        }
+        log
+    }
+
+    fn at(x: f32, y: f32, yaw: f32, vel_x: f32) -> KinematicState {
+        KinematicState {
+            x,
+            y,
+            yaw,
+            vel_x,
+            vel_y: 0.0,
+            valid: true,
+        }
+    }
+
     #[test]
-    fn advance_follows_polyline_corner() {
-        let path = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]];
-        let (xy, heading, end) = advance_along(&path, [8.0, 0.5], 4.0).expect("path");
-        assert!(
-            (xy[0] - 10.0).abs() < 1e-9 && (xy[1] - 2.0).abs() < 1e-9,
-            "{xy:?}"
-        );
-        assert!((heading - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-        assert!(!end);
-        let (xy, _, end) = advance_along(&path, [8.0, 0.0], 100.0).expect("path");
-        assert!(end && (xy[1] - 10.0).abs() < 1e-9);
-        assert!(advance_along(&[[1.0, 1.0]], [0.0, 0.0], 1.0).is_none());
+    fn moves_by_the_mean_speed_and_projects_onto_the_log_line() {
+        let log = straight_log(10);
+        // 0.5 m off the line, heading slightly left: the projection puts it back on y = 0
+        // with the logged heading; the velocity keeps the current heading.
+        let cur = at(2.0, 0.5, 0.1, 4.0);
+        let s = follow_log(&log, 0, &cur, 4.0, 6.0);
+        let travel = 0.5f32;
+        assert!((s.x - (2.0 + travel * 0.1f32.cos())).abs() < 1e-6, "{s:?}");
+        assert_eq!((s.y, s.yaw), (0.0, 0.0));
+        assert!((s.vel_x - 6.0 * 0.1f32.cos()).abs() < 1e-6);
+        assert!((s.vel_y - 6.0 * 0.1f32.sin()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn at_the_end_of_the_log_it_keeps_its_velocity_and_goes_on() {
+        let log = straight_log(10);
+        // Nearest logged point is the last one (x = 9): velocity kept, position extrapolated.
+        let cur = at(9.0, 0.0, 0.0, 3.0);
+        let s = follow_log(&log, 0, &cur, 3.0, 3.2);
+        assert_eq!((s.vel_x, s.vel_y), (3.0, 0.0));
+        assert!((s.x - 9.31).abs() < 1e-5, "{s:?}");
+        // More than 5 m off the log counts as the end too.
+        let far = at(4.0, 6.0, 0.0, 3.0);
+        let s = follow_log(&log, 0, &far, 3.0, 3.2);
+        assert_eq!(s.vel_x, 3.0);
+        assert_eq!(s.y, 0.0);
+    }
+
+    #[test]
+    fn initially_overlapping_objects_are_not_controlled() {
+        // Objects 0 and 1 overlap at step 0; object 2 is alone; object 0 is the SDC.
+        let mut log = Trajectory::filled_invalid(3, 2);
+        for (o, x) in [(0, 0.0), (1, 1.0), (2, 50.0)] {
+            for t in 0..2 {
+                log.set_kinematic(o, t, &at(x, 0.0, 0.0, 0.0));
+                let i = log.idx(o, t);
+                (log.length[i], log.width[i]) = (4.0, 2.0);
+            }
+        }
+        assert!(!controls(&log, 0, 0));
+        assert!(!controls(&log, 0, 1));
+        assert!(controls(&log, 0, 2));
     }
 }
