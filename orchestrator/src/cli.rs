@@ -72,10 +72,14 @@ pub struct ParityArgs {
     /// A trained agent as NAME=DIR (overrides --driver).
     #[arg(long, value_name = "NAME=DIR")]
     pub agent: Option<String>,
+    /// How the other objects move on both backends: log_replay, or idm (the native `idm`
+    /// agents against Waymax's own IDMRoutePolicy).
+    #[arg(long, default_value = "log_replay")]
+    pub sim_agents: String,
     /// Episodes per batch (one Waymax compilation per batch shape).
     #[arg(long, default_value_t = 8)]
     pub batch_size: usize,
-    /// Output folder: parity_steps.csv, parity.json.
+    /// Output folder: parity_steps.csv, parity_objects.csv, parity.json.
     #[arg(long)]
     pub out: PathBuf,
     /// The venv whose packages the Waymax backend's interpreter uses (default: $PY_EVAL_PYTHON, else ./.venv).
