@@ -5,6 +5,9 @@
 //! the Waymax state, and every step the Rust policy sees the states Waymax produced
 //! (copied back from numpy into the episodes' [`SimState`]s), returns the SDC actions,
 //! and Waymax steps the batch. Waymax's own metrics come back each step as arrays.
+//! The other objects replay their log, or (`SimAgents::Idm` at Waymax's defaults) are
+//! driven by Waymax's own `IDMRoutePolicy`, which also decides which objects it controls
+//! ([`StepBackend::controlled_objects`]).
 
 use std::sync::Arc;
 
@@ -483,4 +486,37 @@ pub fn python_sizes(
             .and_then(|s| s.extract())
             .map_err(|e| py_error(py, "checking the scene arrays in Python", e))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sim_agents_waymax_runs_and_refuses() {
+        assert_eq!(
+            sim_agents_name(&SimAgents::LogReplay).unwrap(),
+            "log_replay"
+        );
+        assert_eq!(
+            sim_agents_name(&SimAgents::Idm(IdmParams::default())).unwrap(),
+            "idm"
+        );
+        let other = IdmParams {
+            desired_speed: 20.0,
+            ..IdmParams::default()
+        };
+        for agents in [SimAgents::ConstantVelocity, SimAgents::Idm(other)] {
+            let err = sim_agents_name(&agents).unwrap_err();
+            assert!(matches!(err, PyEvalError::SimAgents { .. }), "{err}");
+            let msg = err.to_string();
+            assert!(
+                msg.contains(&format!("--sim-agents {}", agents.name())),
+                "{msg}"
+            );
+            assert!(msg.contains("--backend native"), "{msg}");
+            // Named, not Debug-printed.
+            assert!(!msg.contains("IdmParams") && !msg.contains('{'), "{msg}");
+        }
+    }
 }
