@@ -4,7 +4,7 @@
 //!
 //! Every float is `f32` as in Waymax (jax x64 off); invalid steps hold −1.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use crate::error::{Result, SimError};
 use crate::geometry::Box2;
@@ -308,6 +308,8 @@ pub struct Scene {
     pub traffic_lights: TrafficLights,
     /// Nearest-road-edge index over `roadgraph` (exactly the brute-force argmin).
     pub road_edges: NearestEdgeIndex,
+    /// [`Scene::overlapping_at_start`], computed on first use (IDM asks every step).
+    overlapping_at_start: OnceLock<Vec<bool>>,
 }
 
 impl Scene {
@@ -355,7 +357,14 @@ impl Scene {
             roadgraph,
             traffic_lights,
             road_edges,
+            overlapping_at_start: OnceLock::new(),
         })
+    }
+
+    /// Per object: whether its logged box at step 0 overlaps another object's (`[N]`).
+    pub fn overlapping_at_start(&self) -> &[bool] {
+        self.overlapping_at_start
+            .get_or_init(|| crate::agents::idm::overlapping_at_start(&self.log))
     }
 
     pub fn num_objects(&self) -> usize {

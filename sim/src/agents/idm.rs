@@ -22,7 +22,7 @@
 
 use crate::dynamics::DT;
 use crate::metrics::overlap::{has_overlap_prepared, PreparedBox};
-use crate::state::{KinematicState, SimState, Trajectory};
+use crate::state::{KinematicState, Scene, SimState, Trajectory};
 
 /// IDM parameters (Waymax's defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,16 +68,25 @@ const END_OF_LOG_M: f32 = 5e-2;
 /// Distance from the nearest logged point beyond which the agent counts as off its log (m).
 const OFF_LOG_M: f32 = 5.0;
 
+/// Per object of `log`: whether its logged box at step 0 overlaps another object's logged box
+/// at step 0 (`[N]`, O(N²); [`Scene::overlapping_at_start`] computes it once per scene).
+pub fn overlapping_at_start(log: &Trajectory) -> Vec<bool> {
+    let boxes: Vec<PreparedBox> = (0..log.num_objects)
+        .map(|o| PreparedBox::new(log.box_at(o, 0)))
+        .collect();
+    (0..boxes.len())
+        .map(|o| {
+            (0..boxes.len())
+                .filter(|&j| j != o)
+                .any(|j| has_overlap_prepared(&boxes[o], &boxes[j]))
+        })
+        .collect()
+}
+
 /// Whether the IDM agents control `object`: not the SDC, and its logged box at step 0
 /// overlaps no other object's logged box at step 0.
-pub fn controls(log: &Trajectory, sdc: usize, object: usize) -> bool {
-    if object == sdc {
-        return false;
-    }
-    let own = PreparedBox::new(log.box_at(object, 0));
-    !(0..log.num_objects)
-        .filter(|&j| j != object)
-        .any(|j| has_overlap_prepared(&own, &PreparedBox::new(log.box_at(j, 0))))
+pub fn controls(scene: &Scene, object: usize) -> bool {
+    object != scene.sdc_index() && !scene.overlapping_at_start()[object]
 }
 
 /// The leader's gap and speed ahead of `object`, if any.
@@ -281,8 +290,6 @@ mod tests {
                 (log.length[i], log.width[i]) = (4.0, 2.0);
             }
         }
-        assert!(!controls(&log, 0, 0));
-        assert!(!controls(&log, 0, 1));
-        assert!(controls(&log, 0, 2));
+        assert_eq!(overlapping_at_start(&log), [true, true, false]);
     }
 }

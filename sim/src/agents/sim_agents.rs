@@ -39,7 +39,7 @@ impl SimAgents {
             .map(|o| match self {
                 Self::LogReplay => false,
                 Self::ConstantVelocity => o != sdc,
-                Self::Idm(_) => controls(&scene.log, sdc, o),
+                Self::Idm(_) => controls(scene, o),
             })
             .collect()
     }
@@ -57,7 +57,7 @@ impl SimAgents {
                 ..cur
             },
             Self::Idm(p) => {
-                if controls(state.log(), state.scene.sdc_index(), object) {
+                if controls(&state.scene, object) {
                     idm_step(state, object, p)
                 } else {
                     replay()
