@@ -29,6 +29,33 @@ fn suite(work: &Path, results: &Path) -> Command {
     cmd
 }
 
+/// `orchestrator ARGS… --config tiny --work-dir work`: a stage command on the suite's cache.
+fn stage(work: &Path, args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_orchestrator"));
+    cmd.current_dir(root())
+        .args(args)
+        .arg("--config")
+        .arg(root().join("tests/suite-tiny.yaml"))
+        .arg("--work-dir")
+        .arg(work)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    cmd
+}
+
+/// Every file under `dir` with its modification time.
+fn stamps(dir: &Path) -> Vec<(PathBuf, std::time::SystemTime)> {
+    let mut out: Vec<_> = walk(dir)
+        .into_iter()
+        .map(|p| {
+            let t = std::fs::metadata(&p).unwrap().modified().unwrap();
+            (p, t)
+        })
+        .collect();
+    out.sort();
+    out
+}
+
 fn split(line: &str) -> Vec<String> {
     line.split(',').map(str::to_string).collect()
 }
@@ -37,8 +64,33 @@ fn split(line: &str) -> Vec<String> {
 fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
     let tmp = tempfile::tempdir().unwrap();
     let (work_a, res_a) = (tmp.path().join("a/runs"), tmp.path().join("a/results"));
+    // The stages one by one first (featurize, score, one agent's training), in the suite's
+    // cache: run-suite then reuses what they wrote, untouched, and the results below (compared
+    // with a killed and resumed suite) are the same as if it had run them itself.
+    for args in [
+        &["featurize"][..],
+        &["score", "--all"],
+        &["train", "--agent", "CQL-H", "--seed", "0"],
+    ] {
+        assert!(
+            stage(&work_a, args).status().unwrap().success(),
+            "orchestrator {args:?} failed"
+        );
+    }
+    let staged = stamps(&work_a);
+    assert!(
+        staged
+            .iter()
+            .any(|(p, _)| p.ends_with("CQL-H/seed-0/final.safetensors")),
+        "`train` wrote its run into the suite's cache"
+    );
     let status = suite(&work_a, &res_a).status().unwrap();
     assert!(status.success(), "run-suite failed");
+    let after = stamps(&work_a);
+    for (path, when) in &staged {
+        let now = after.iter().find(|(p, _)| p == path).map(|(_, t)| t);
+        assert_eq!(now, Some(when), "run-suite rewrote {}", path.display());
+    }
 
     // The table: published columns, all agents and both protocols, no NaN.
     let table = std::fs::read_to_string(res_a.join("table.csv")).unwrap();

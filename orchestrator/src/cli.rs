@@ -30,8 +30,12 @@ pub enum Command {
     RunSuite(RunSuiteArgs),
     /// Train agents under variants of a suite's training schedule and report where closed-loop validation plateaus and how it spreads over seeds.
     ScheduleStudy(ScheduleStudyArgs),
+    /// The transition store: runs the pipeline up to featurization for a preset or config, in run-suite's cache.
+    Featurize(SuiteArgs),
     /// Criticality scores (with their report): runs the pipeline up to scoring for a preset or config.
     Score(ScoreArgs),
+    /// Train one agent and seed as run-suite does, in its cache (the stages before it run when not cached).
+    Train(TrainArgs),
     /// Closed-loop evaluation of trained agents (and the reference rows) on held-out scenarios.
     Eval(EvalArgs),
     /// The same episodes on the native simulator and the real Waymax: per-step pose and metric differences, and each backend's speed.
@@ -98,6 +102,18 @@ pub struct ScoreArgs {
     /// Every family.
     #[arg(long)]
     pub all: bool,
+    #[command(flatten)]
+    pub suite: SuiteArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// The agent: CQL, CQL+BC, CQL-H, CQL-HS, CQL-E, CQL-ES, CQL-AR or CQL-ARS.
+    #[arg(long)]
+    pub agent: String,
+    /// The training seed (run-suite trains seeds 0..seeds-1 of its config's `seed`).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     #[command(flatten)]
     pub suite: SuiteArgs,
 }

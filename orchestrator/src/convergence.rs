@@ -74,25 +74,78 @@ pub struct Convergence {
     /// Seed-averaged collision in the last window minus the window before (pp; NaN when a
     /// window holds no validation).
     pub plateau_delta: f64,
+    /// 95 % t-interval of the plateau Δ over seeds (each seed's own Δ: its episode sampling
+    /// and its seed-to-seed spread together); NaN with fewer than two seeds.
+    pub plateau_interval: (f64, f64),
 }
 
-/// Mean over the points of `runs` whose updates fall in (lo, hi].
-fn window_mean(runs: &[Vec<ValidationPoint>], lo: f64, hi: f64) -> f64 {
-    let per_seed: Vec<f64> = runs
-        .iter()
-        .filter_map(|r| {
-            let v: Vec<f64> = r
-                .iter()
-                .filter(|p| p.updates > lo && p.updates <= hi)
-                .map(|p| p.collision_pct)
-                .collect();
-            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+/// What the plateau Δ and its interval say against the ±[`PLATEAU_PP`] band.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Plateau {
+    /// The whole interval lies inside the band.
+    Flat,
+    /// The whole interval lies below the band: still improving.
+    Falling,
+    /// The whole interval lies above the band: getting worse.
+    Rising,
+    /// The interval reaches both inside and outside the band.
+    NotResolved,
+}
+
+impl Plateau {
+    pub fn of(interval: (f64, f64)) -> Option<Plateau> {
+        let (lo, hi) = interval;
+        if lo.is_nan() || hi.is_nan() {
+            return None;
+        }
+        Some(if lo > -PLATEAU_PP && hi < PLATEAU_PP {
+            Plateau::Flat
+        } else if hi <= -PLATEAU_PP {
+            Plateau::Falling
+        } else if lo >= PLATEAU_PP {
+            Plateau::Rising
+        } else {
+            Plateau::NotResolved
         })
-        .collect();
-    if per_seed.len() < runs.len() || per_seed.is_empty() {
-        return f64::NAN;
     }
-    per_seed.iter().sum::<f64>() / per_seed.len() as f64
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Plateau::Flat => "flat",
+            Plateau::Falling => "still falling",
+            Plateau::Rising => "rising",
+            Plateau::NotResolved => "not resolved",
+        }
+    }
+}
+
+/// One run's mean collision over its points whose updates fall in (lo, hi]; None when none do.
+fn window_mean(run: &[ValidationPoint], lo: f64, hi: f64) -> Option<f64> {
+    let v: Vec<f64> = run
+        .iter()
+        .filter(|p| p.updates > lo && p.updates <= hi)
+        .map(|p| p.collision_pct)
+        .collect();
+    (!v.is_empty()).then(|| mean(&v))
+}
+
+/// Each run's plateau Δ over `steps` updates: last window minus the one before; None when a
+/// run has no validation in one of them.
+fn plateau_deltas(runs: &[Vec<ValidationPoint>], steps: f64) -> Option<Vec<f64>> {
+    let (a, b, c) = (steps * (1.0 - 2.0 * WINDOW), steps * (1.0 - WINDOW), steps);
+    runs.iter()
+        .map(|r| Some(window_mean(r, b, c)? - window_mean(r, a, b)?))
+        .collect()
+}
+
+/// 95 % t-interval of the mean of `v` (NaN with fewer than two values).
+fn t_interval(v: &[f64]) -> (f64, f64) {
+    if v.len() < 2 {
+        return (f64::NAN, f64::NAN);
+    }
+    let half = eval::stats::student_t_quantile(0.975, (v.len() - 1) as f64) * sample_sd(v)
+        / (v.len() as f64).sqrt();
+    (mean(v) - half, mean(v) + half)
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -124,7 +177,7 @@ pub fn of_runs(
         .iter()
         .map(|c| (c / 100.0) * (1.0 - c / 100.0) / rollouts.max(1) as f64)
         .collect();
-    let s = steps as f64;
+    let deltas = plateau_deltas(runs, steps as f64).filter(|d| !d.is_empty());
     Some(Convergence {
         agent: agent.to_string(),
         seeds: runs.len(),
@@ -133,8 +186,8 @@ pub fn of_runs(
         episode_sd: 100.0 * mean(&binomial).sqrt(),
         worst_collision: collision.iter().copied().fold(f64::MIN, f64::max),
         final_success_mean: mean(&last.iter().map(|p| p.success_pct).collect::<Vec<_>>()),
-        plateau_delta: window_mean(runs, s * (1.0 - WINDOW), s)
-            - window_mean(runs, s * (1.0 - 2.0 * WINDOW), s * (1.0 - WINDOW)),
+        plateau_delta: deltas.as_deref().map_or(f64::NAN, mean),
+        plateau_interval: deltas.as_deref().map_or((f64::NAN, f64::NAN), t_interval),
     })
 }
 
@@ -162,9 +215,16 @@ pub const PLATEAU_PP: f64 = 2.0;
 /// A markdown table of `rows`.
 pub fn markdown(rows: &[Convergence]) -> String {
     let mut s = String::from(
-        "| agent | seeds | final val. collision (%) | seed SD (pp) | episode-sampling SD (pp) | worst seed (%) | final val. success (%) | plateau Δ (pp) |\n|---|---|---|---|---|---|---|---|\n",
+        "| agent | seeds | final val. collision (%) | seed SD (pp) | episode-sampling SD (pp) | worst seed (%) | final val. success (%) | plateau Δ (pp) | Δ 95 % CI over seeds | plateau |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
+        let (lo, hi) = r.plateau_interval;
+        let interval = if lo.is_nan() {
+            "–".to_string()
+        } else {
+            format!("[{lo:+.1}, {hi:+.1}]")
+        };
+        let verdict = Plateau::of(r.plateau_interval).map_or("–", Plateau::name);
         let plateau = if r.plateau_delta.is_nan() {
             "–".to_string()
         } else {
@@ -176,7 +236,7 @@ pub fn markdown(rows: &[Convergence]) -> String {
             format!("{:+.1}{mark}", r.plateau_delta)
         };
         s += &format!(
-            "| {} | {} | {:.1} | {} | {:.1} | {:.1} | {:.1} | {plateau} |\n",
+            "| {} | {} | {:.1} | {} | {:.1} | {:.1} | {:.1} | {plateau} | {interval} | {verdict} |\n",
             r.agent,
             r.seeds,
             r.final_collision_mean,
@@ -200,7 +260,10 @@ pub fn section(rows: &[Convergence], rollouts: usize) -> String {
          study protocol). *Seed SD* is the spread of the last validation's collision rate over seeds; \
          *episode-sampling SD* is the part one seed's {rollouts} episodes alone give (binomial). \
          *Plateau Δ* is the seed-averaged collision rate of the last {w:.0} % of training minus that of \
-         the {w:.0} % before; |Δ| < {PLATEAU_PP} pp counts as a plateau.\n\n{}",
+         the {w:.0} % before; |Δ| < {PLATEAU_PP} pp counts as a plateau. Its interval is a t-interval \
+         over the seeds' own Δs, so it holds the episode sampling of the validations as well as the \
+         seed spread: *flat* when the whole interval lies within ±{PLATEAU_PP} pp, *still falling* \
+         (or *rising*) when it lies wholly beyond, *not resolved* otherwise.\n\n{}",
         markdown(rows),
         w = 100.0 * WINDOW
     )
@@ -261,10 +324,16 @@ mod tests {
         assert_eq!(c.worst_collision, 30.0);
         // Last window: seed means 10 and 25 → 17.5; the one before: 12 and 18 → 15.
         assert!((c.plateau_delta - 2.5).abs() < 1e-12);
+        // Per seed Δ = −2 and +7: mean 2.5, SD √40.5, t(0.975, 1) = 12.706.
+        let half = 12.706_204_736 * 40.5f64.sqrt() / 2f64.sqrt();
+        assert!((c.plateau_interval.0 - (2.5 - half)).abs() < 1e-6);
+        assert!((c.plateau_interval.1 - (2.5 + half)).abs() < 1e-6);
+        assert_eq!(Plateau::of(c.plateau_interval), Some(Plateau::NotResolved));
         // sqrt(mean(0.1·0.9, 0.3·0.7) / 100) = sqrt(0.0015).
         assert!((c.episode_sd - 100.0 * 0.0015f64.sqrt()).abs() < 1e-12);
         let table = markdown(&[c]);
         assert!(table.contains("+2.5 (not flat)"), "{table}");
+        assert!(table.contains("| not resolved |"), "{table}");
         // A window without a validation in some seed gives no plateau figure.
         let sparse = vec![vec![point(1.0, 50.0), point(100.0, 10.0)]];
         assert!(of_runs("CQL", &sparse, 100, 100)
@@ -272,5 +341,14 @@ mod tests {
             .plateau_delta
             .is_nan());
         assert!(of_runs("CQL", &[vec![]], 100, 100).is_none());
+    }
+
+    #[test]
+    fn plateau_verdict_reads_the_interval_against_the_band() {
+        assert_eq!(Plateau::of((-1.9, 1.9)), Some(Plateau::Flat));
+        assert_eq!(Plateau::of((-6.0, -2.0)), Some(Plateau::Falling));
+        assert_eq!(Plateau::of((2.0, 3.0)), Some(Plateau::Rising));
+        assert_eq!(Plateau::of((-3.0, 0.5)), Some(Plateau::NotResolved));
+        assert_eq!(Plateau::of((f64::NAN, f64::NAN)), None);
     }
 }

@@ -47,7 +47,9 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Realism(args) => realism::run(&args),
         cli::Command::RunSuite(args) => run_suite(&args),
         cli::Command::Eval(args) => eval_cmd(&args),
+        cli::Command::Featurize(args) => featurize_cmd(&args),
         cli::Command::Score(args) => score_cmd(&args),
+        cli::Command::Train(args) => train_cmd(&args),
         cli::Command::ScheduleStudy(args) => schedule_cmd(&args),
         cli::Command::Parity(args) => parity::run(&args),
         cli::Command::Shard(cmd) => cluster::shard(&cmd),
@@ -64,14 +66,8 @@ fn load_config(args: &cli::SuiteArgs) -> anyhow::Result<config::SuiteConfig> {
 }
 
 fn schedule_cmd(args: &cli::ScheduleStudyArgs) -> anyhow::Result<ExitCode> {
-    let cfg = load_config(&args.suite)?;
+    let (cfg, paths) = suite_of(&args.suite)?;
     let plan = schedule::StudyPlan::from_file(&args.plan)?;
-    let paths = suite::default_paths(
-        &cfg.name,
-        args.suite.data.clone(),
-        args.suite.work_dir.clone(),
-        None,
-    );
     let out = args
         .out
         .clone()
@@ -80,8 +76,34 @@ fn schedule_cmd(args: &cli::ScheduleStudyArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The config and run-suite's folders of a pipeline command.
+fn suite_of(args: &cli::SuiteArgs) -> anyhow::Result<(config::SuiteConfig, suite::SuitePaths)> {
+    let cfg = load_config(args)?;
+    let paths = suite::default_paths(&cfg.name, args.data.clone(), args.work_dir.clone(), None);
+    Ok((cfg, paths))
+}
+
+fn featurize_cmd(args: &cli::SuiteArgs) -> anyhow::Result<ExitCode> {
+    let (cfg, paths) = suite_of(args)?;
+    let store = suite::featurize_only(&cfg, &paths)?;
+    println!("transition store in {}", store.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn train_cmd(args: &cli::TrainArgs) -> anyhow::Result<ExitCode> {
+    let (cfg, paths) = suite_of(&args.suite)?;
+    let dir = suite::train_one(&cfg, &paths, &args.agent, args.seed)?;
+    println!(
+        "trained {} seed {}: {}",
+        args.agent,
+        args.seed,
+        dir.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {
-    let cfg = load_config(&args.suite)?;
+    let (cfg, paths) = suite_of(&args.suite)?;
     let kinds: Vec<scoring::ScoreKind> = if args.all {
         vec![scoring::ScoreKind::Hybrid]
     } else {
@@ -93,12 +115,6 @@ fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {
             })
             .collect::<anyhow::Result<_>>()?
     };
-    let paths = suite::default_paths(
-        &cfg.name,
-        args.suite.data.clone(),
-        args.suite.work_dir.clone(),
-        None,
-    );
     let scores = suite::score_only(&cfg, &paths, &kinds)?;
     println!("scores and report in {}", scores.dir.display());
     Ok(ExitCode::SUCCESS)

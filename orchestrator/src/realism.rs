@@ -23,7 +23,7 @@ fn measure_files(
         stats.push(ScenarioStats::of(&s));
     }
     if stats.is_empty() {
-        anyhow::bail!("the {what} files {files:?} hold no scenario");
+        anyhow::bail!("the {what} files {} hold no scenario", files.join(", "));
     }
     Ok((paths, stats))
 }

@@ -159,7 +159,7 @@ fn write(
         "variant,agent,seed,updates,val_cl_collision_pct,val_cl_offroad_pct,val_cl_success_pct,val_cl_progression_m,best_validation_updates\n",
     );
     let mut summary = String::from(
-        "variant,agent,seeds,steps,bc_ramp_steps,batch_size,actor_lr,critic_lr,final_collision_mean,final_collision_sd,episode_sd,worst_seed_collision,final_success_mean,plateau_delta\n",
+        "variant,agent,seeds,steps,bc_ramp_steps,batch_size,actor_lr,critic_lr,final_collision_mean,final_collision_sd,episode_sd,worst_seed_collision,final_success_mean,plateau_delta,plateau_lo,plateau_hi\n",
     );
     let mut md = format!(
         "# Schedule study on `{}`\n\n{} closed-loop validation scenarios per validation (study protocol). \
@@ -190,7 +190,7 @@ fn write(
         }
         for row in &r.rows {
             summary += &format!(
-                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3}\n",
+                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3}\n",
                 r.variant.name,
                 row.agent,
                 row.seeds,
@@ -204,7 +204,9 @@ fn write(
                 row.episode_sd,
                 row.worst_collision,
                 row.final_success_mean,
-                row.plateau_delta
+                row.plateau_delta,
+                row.plateau_interval.0,
+                row.plateau_interval.1
             );
         }
         md += &format!(

@@ -15,7 +15,7 @@ use crate::stages::evaluate::{
 };
 use crate::stages::featurize::{featurize_stage, store_key};
 use crate::stages::score::{score_stage, ScoreInputs, Scores};
-use crate::stages::train::{train_all, TrainSources};
+use crate::stages::train::{agent_def, train_all, TrainSources};
 use crate::stages::{is_done, mark_done};
 
 /// Where a suite reads and writes.
@@ -167,6 +167,26 @@ fn prepare(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<Prepared> {
         store_dir,
         ds,
     })
+}
+
+/// The pipeline up to the transition store (`orchestrator featurize`); returns its folder.
+pub fn featurize_only(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<PathBuf> {
+    Ok(prepare(cfg, paths)?.store_dir)
+}
+
+/// One agent and seed, trained as `run-suite` trains it and into the same cache folder
+/// (`orchestrator train`); returns the run folder.
+pub fn train_one(
+    cfg: &SuiteConfig,
+    paths: &SuitePaths,
+    agent: &str,
+    seed: u64,
+) -> anyhow::Result<PathBuf> {
+    agent_def(agent)?; // an unknown name fails before any stage runs
+    let device = learn::device::select(&cfg.train.device)?;
+    let setup = prepare_training(cfg, paths, device)?;
+    let data = setup.sources.data();
+    crate::stages::train::train_one(&paths.work, &data, &cfg.train, agent, seed, device)
 }
 
 /// The pipeline up to the scores of `kinds` (`orchestrator score`).

@@ -136,6 +136,17 @@ pub struct MergeReport {
     pub records: u64,
 }
 
+/// For people: "3 parts, 1900 scenarios, 153000 records".
+impl std::fmt::Display for MergeReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} parts, {} scenarios, {} records",
+            self.parts, self.scenarios, self.records
+        )
+    }
+}
+
 struct Part {
     dir: PathBuf,
     manifest: Manifest,

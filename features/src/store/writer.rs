@@ -144,6 +144,23 @@ pub struct BuildReport {
     pub complete: bool,
 }
 
+/// For people: "8 shards built, 0 already finished, complete".
+impl std::fmt::Display for BuildReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} shards built, {} already finished, {}",
+            self.built.len(),
+            self.skipped.len(),
+            if self.complete {
+                "complete"
+            } else {
+                "incomplete (interrupted)"
+            }
+        )
+    }
+}
+
 /// Record, metadata and statistics file names of shard `index`.
 pub fn shard_file_names(index: usize) -> (String, String, String) {
     (

@@ -84,7 +84,7 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
             got.difference(&want).count()
         );
     }
-    println!("featurize: merged {report:?} into {}", dir.display());
+    println!("featurize: merged {report} into {}", dir.display());
     mark_done(&dir, &key, &cfg)?;
     super::sweep_staging(&ctx.parts_dir(&dir))?;
     Ok(())

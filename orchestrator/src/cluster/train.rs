@@ -1,11 +1,9 @@
 //! `shard train` (one agent, one seed: a GPU task on a cluster) and `shard plan`.
 
-use anyhow::Context as _;
-
 use super::index::load_index;
 use super::Context;
 use crate::stages::featurize::featurize_stage;
-use crate::stages::train::{agent_def, train_runs, TrainSources, AGENTS};
+use crate::stages::train::{agent_def, train_one, TrainSources, AGENTS};
 
 /// The finished store, the scores of the suite (scoring runs here if it has not yet) and
 /// the validation scenarios.
@@ -24,19 +22,17 @@ pub(super) fn store_and_scores(ctx: &Context, device: tch::Device) -> anyhow::Re
 }
 
 pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
-    let def = agent_def(agent)?;
+    agent_def(agent)?; // an unknown name fails before any stage runs
     let device = learn::device::select(&ctx.cfg.train.device)?;
     let sources = store_and_scores(ctx, device)?;
-    // The arrangement of `run-suite` (one libtorch thread per CPU run), so the weights match.
-    let dir = train_runs(
+    let dir = train_one(
         &ctx.work,
         &sources.data(),
         &ctx.cfg.train,
-        &[(def, seed)],
+        agent,
+        seed,
         device,
-    )
-    .with_context(|| format!("training {agent} seed {seed}"))?
-    .remove(0);
+    )?;
     println!("trained {agent} seed {seed}: {}", dir.display());
     Ok(())
 }

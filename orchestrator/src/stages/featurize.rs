@@ -69,7 +69,7 @@ pub fn featurize_stage(
         if progress::stopped() {
             anyhow::bail!("interrupted during featurization; run again to resume");
         }
-        println!("featurize: {report:?}");
+        println!("featurize: {report}");
         mark_done(&dir, &key, &cfg)?;
     }
     let ds = Dataset::open(&dir).with_context(|| format!("opening the store {}", dir.display()))?;

@@ -294,6 +294,22 @@ pub fn train_all(
         .collect())
 }
 
+/// One run of agent `name`, arranged as `run-suite` arranges its runs (one libtorch thread on a
+/// CPU), so its weights are the suite's; returns the run folder.
+pub fn train_one(
+    root: &Path,
+    data: &TrainData<'_>,
+    section: &TrainSection,
+    name: &str,
+    seed: u64,
+    device: tch::Device,
+) -> anyhow::Result<PathBuf> {
+    let agent = agent_def(name)?;
+    let mut dirs = train_runs(root, data, section, &[(agent, seed)], device)
+        .with_context(|| format!("training {name} seed {seed}"))?;
+    Ok(dirs.remove(0))
+}
+
 /// Trains `jobs` (agent, seed) side by side in [`lanes`]; returns their run folders in order.
 /// After a failure the other lanes finish the run they are in and start no other.
 pub fn train_runs(
