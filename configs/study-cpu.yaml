@@ -1,11 +1,13 @@
 # study-cpu: the study on 2 CPU cores in about two hours. Eight seeds, because with Holm's
 # correction over the six curated agents at alpha 0.05 the exact sign-flip test over seeds
 # can reject only when 2 / 2^S <= 0.05 / 6, i.e. S >= 8 (docs/evaluation.md, Statistics).
-# The data, scores and networks are quick's (the same cached stages); training is longer, with
-# the method's ramp share (40 % of the run, as 200k of 510k), and every run is validated in
-# closed loop on all 100 validation scenarios every 10 % of training. The evaluation corpus
-# holds 300 event scenarios. Both checkpoints are evaluated: the final weights (the method)
-# and, as a sensitivity run, each run's best closed-loop validation.
+# The data, scores and networks are quick's (the same cached stages); training runs 3,200
+# updates, the length the schedule study (docs/schedule-study.md) found the agents with a BC
+# term need to settle (at 1,600 they were still improving), with the method's ramp share (40 %
+# of the run, as 200k of 510k); every run is validated in closed loop on all 100 validation
+# scenarios every 10 % of training. The evaluation corpus holds ~300 event scenarios. Both
+# checkpoints are evaluated: the final weights (the method) and, as a sensitivity run, each
+# run's best closed-loop validation.
 name: study-cpu
 seed: 0
 seeds: 8
@@ -29,7 +31,7 @@ scouts:
 train:
   cql:
     net: { embed_dim: 32, heads: 4, hidden: [128, 128], share_encoder: false }
-    steps: 1600
+    steps: 3200
     batch_size: 256
     actor_lr: 0.0001
     critic_lr: 0.0003
@@ -42,10 +44,10 @@ train:
     grad_clip_norm: 1.0
     bc: true
     bc_lambda_start: 0.01
-    bc_ramp_steps: 640
+    bc_ramp_steps: 1280
   log_every: 20
-  validate_every: 160
-  checkpoint_every: 160
+  validate_every: 320
+  checkpoint_every: 320
   validation_transitions: 2048
   device: auto
   validation_rollouts: 100

@@ -6,9 +6,14 @@ agents:
 - CQL-AR
 seeds: 5
 variants:
-- name: study-cpu
-  note: 'study-cpu''s schedule: 1,600 updates, ramp over 40 % of the run (the method''s 200k of 510k)'
-  train: null
+- name: steps-1600
+  note: 1,600 updates, ramp over 40 % of the run (the method's 200k of 510k); study-cpu's first schedule
+  train:
+    cql:
+      steps: 1600
+      bc_ramp_steps: 640
+    validate_every: 160
+    checkpoint_every: 160
   agents:
   - CQL
   - CQL+BC
@@ -20,10 +25,13 @@ variants:
   - CQL-ARS
   seeds: 8
 - name: ramp-83
-  note: the BC ramp over 83 % of the run (quick's share); plain CQL has no ramp and is left out
+  note: 1,600 updates, the BC ramp over 83 % of the run (quick's share); plain CQL has no ramp and is left out
   train:
     cql:
+      steps: 1600
       bc_ramp_steps: 1328
+    validate_every: 160
+    checkpoint_every: 160
   agents:
   - CQL+BC
   - CQL-HS
@@ -31,28 +39,27 @@ variants:
   - CQL-AR
   seeds: null
 - name: steps-3200
-  note: twice the updates, the ramp still 40 % of the run; plain CQL, flat by 1,600 updates, is left out
-  train:
-    cql:
-      steps: 3200
-      bc_ramp_steps: 1280
-    validate_every: 320
-    checkpoint_every: 320
+  note: 'twice the updates, the ramp still 40 % of the run: study-cpu''s schedule now (its runs are the suite''s)'
+  train: null
   agents:
+  - CQL
   - CQL+BC
+  - CQL-H
   - CQL-HS
   - CQL-E
+  - CQL-ES
   - CQL-AR
-  seeds: null
+  - CQL-ARS
+  seeds: 8
 - name: batch-128
-  note: half the batch, the same number of updates (half the transitions seen)
+  note: study-cpu's schedule with half the batch (half the transitions seen)
   train:
     cql:
       batch_size: 128
   agents: null
   seeds: null
 - name: lr-half
-  note: both learning rates halved
+  note: study-cpu's schedule with both learning rates halved
   train:
     cql:
       actor_lr: 0.00005

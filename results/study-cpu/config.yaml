@@ -108,7 +108,7 @@ train:
       - 128
       - 128
       share_encoder: false
-    steps: 1600
+    steps: 3200
     batch_size: 256
     actor_lr: 0.0001
     critic_lr: 0.0003
@@ -121,11 +121,11 @@ train:
     grad_clip_norm: 1.0
     bc: true
     bc_lambda_start: 0.01
-    bc_ramp_steps: 640
+    bc_ramp_steps: 1280
     mixed_precision: true
   log_every: 20
-  validate_every: 160
-  checkpoint_every: 160
+  validate_every: 320
+  checkpoint_every: 320
   validation_transitions: 2048
   device: auto
   validation_rollouts: 100
