@@ -74,14 +74,14 @@ pub enum FeaturesError {
     },
 
     /// A sampler score missing for a key it must weight.
-    #[error("no score for scenario {scenario} step {step:?}")]
+    #[error("no score for scenario {scenario}{}", step_text(.step))]
     MissingScore {
         scenario: String,
         step: Option<usize>,
     },
 
     /// A score that cannot serve as a sampling weight.
-    #[error("invalid score {value} for scenario {scenario} step {step:?}: {reason}")]
+    #[error("invalid score {value} for scenario {scenario}{}: {reason}", step_text(.step))]
     InvalidScore {
         scenario: String,
         step: Option<usize>,
@@ -109,4 +109,30 @@ pub type Result<T> = std::result::Result<T, FeaturesError>;
 pub(crate) fn io_err(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> FeaturesError {
     let path = path.into();
     move |source| FeaturesError::Io { path, source }
+}
+
+/// " step 12" for a timestep key, " (scenario level)" for a scenario key.
+fn step_text(step: &Option<usize>) -> String {
+    match step {
+        Some(t) => format!(" step {t}"),
+        None => " (scenario level)".to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FeaturesError;
+
+    #[test]
+    fn score_errors_name_the_key_without_debug_output() {
+        let at = |step| {
+            FeaturesError::MissingScore {
+                scenario: "abc".into(),
+                step,
+            }
+            .to_string()
+        };
+        assert_eq!(at(Some(12)), "no score for scenario abc step 12");
+        assert_eq!(at(None), "no score for scenario abc (scenario level)");
+    }
 }

@@ -26,7 +26,7 @@ pub enum ScoringError {
     },
 
     /// A key that the dataset does not hold.
-    #[error("{context}: key ({scenario}, {t:?}) is not in the dataset")]
+    #[error("{context}: key {} is not in the dataset", key_text(.scenario, .t))]
     UnknownKey {
         scenario: String,
         /// `None` for scenario-level keys.
@@ -35,7 +35,7 @@ pub enum ScoringError {
     },
 
     /// Dataset keys that a score input does not cover.
-    #[error("{context}: {count} dataset keys have no score (first: ({scenario}, {t:?}))")]
+    #[error("{context}: {count} dataset keys have no score (first: {})", key_text(.scenario, .t))]
     MissingKeys {
         count: usize,
         scenario: String,
@@ -44,7 +44,7 @@ pub enum ScoringError {
     },
 
     /// A non-finite value where a number is needed.
-    #[error("{context}: non-finite value {value} at ({scenario}, {t:?})")]
+    #[error("{context}: non-finite value {value} at {}", key_text(.scenario, .t))]
     NonFinite {
         value: f64,
         scenario: String,
@@ -109,5 +109,24 @@ pub(crate) fn io_err(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> S
     move |source| ScoringError::Io {
         path: path.to_path_buf(),
         source,
+    }
+}
+
+/// A score key for people: `(scenario abc, t 12)`, or `(scenario abc)` at scenario level.
+pub(crate) fn key_text(scenario: &str, t: &Option<usize>) -> String {
+    match t {
+        Some(t) => format!("(scenario {scenario}, t {t})"),
+        None => format!("(scenario {scenario})"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::key_text;
+
+    #[test]
+    fn keys_read_without_debug_output() {
+        assert_eq!(key_text("abc", &Some(12)), "(scenario abc, t 12)");
+        assert_eq!(key_text("abc", &None), "(scenario abc)");
     }
 }

@@ -204,8 +204,8 @@ pub fn read_score_file(path: &Path) -> Result<ScoreFile> {
             return Err(perr(
                 n,
                 format!(
-                    "duplicate key ({}, {:?}), first on line {prev}",
-                    r.scenario_id, r.t
+                    "duplicate key {}, first on line {prev}",
+                    crate::error::key_text(&r.scenario_id, &r.t)
                 ),
             ));
         }
