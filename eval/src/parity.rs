@@ -21,7 +21,7 @@ use sim::env::EPISODE_STEPS;
 use sim::geometry::angle_diff_abs;
 use sim::metrics::{MetricResult, MetricSet, StepMetrics};
 use sim::rollout::{Episode, RolloutConfig};
-use sim::state::{Scene, Trajectory};
+use sim::state::{KinematicState, Scene, Trajectory};
 use womd::Scenario;
 
 use crate::backend::StepBackend;
@@ -199,6 +199,13 @@ fn sdc_flag_differs(a: &Option<MetricResult>, b: &Option<MetricResult>, sdc: usi
 }
 
 /// Compares the state and metrics of two episodes of the same scene at one step.
+/// Position (m), heading (rad) and velocity (m/s) differences of two states of one object.
+fn pose_diff(a: &KinematicState, b: &KinematicState) -> (f64, f64, f64) {
+    let pos = (a.x as f64 - b.x as f64).hypot(a.y as f64 - b.y as f64);
+    let vel = (a.vel_x as f64 - b.vel_x as f64).hypot(a.vel_y as f64 - b.vel_y as f64);
+    (pos, angle_diff_abs(a.yaw as f64, b.yaw as f64), vel)
+}
+
 fn diff_step(
     id: &str,
     sdc: usize,
@@ -221,11 +228,7 @@ fn diff_step(
     }
     let pose = |o: usize| {
         let (a, b) = (ta.kinematic(o, t), tb.kinematic(o, t));
-        let pos = ((a.x as f64 - b.x as f64).powi(2) + (a.y as f64 - b.y as f64).powi(2)).sqrt();
-        let vel = ((a.vel_x as f64 - b.vel_x as f64).powi(2)
-            + (a.vel_y as f64 - b.vel_y as f64).powi(2))
-        .sqrt();
-        let yaw = angle_diff_abs(a.yaw as f64, b.yaw as f64);
+        let (pos, yaw, vel) = pose_diff(&a, &b);
         (pos, yaw, vel, a.valid, b.valid)
     };
     let mut d = StepDiff {
@@ -396,10 +399,7 @@ pub fn compare_objects(
                     false
                 } else if sa.valid {
                     d.steps_valid += 1;
-                    let pos = (sa.x as f64 - sb.x as f64).hypot(sa.y as f64 - sb.y as f64);
-                    let vel = (sa.vel_x as f64 - sb.vel_x as f64)
-                        .hypot(sa.vel_y as f64 - sb.vel_y as f64);
-                    let yaw = angle_diff_abs(sa.yaw as f64, sb.yaw as f64);
+                    let (pos, yaw, vel) = pose_diff(&sa, &sb);
                     d.max_pos_m = d.max_pos_m.max(pos);
                     d.max_yaw_rad = d.max_yaw_rad.max(yaw);
                     d.max_vel_mps = d.max_vel_mps.max(vel);
