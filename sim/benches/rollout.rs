@@ -11,7 +11,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use sim::agents::ScriptedPolicy;
+use sim::agents::idm::IdmParams;
+use sim::agents::{ScriptedPolicy, SimAgents};
 use sim::convert::{scene_from_scenario, ConvertOptions};
 use sim::dynamics::Action;
 use sim::metrics::MetricSet;
@@ -108,6 +109,40 @@ fn measure(steps: usize, mut f: impl FnMut()) -> (f64, Option<f64>) {
     (median(wall), cpu)
 }
 
+/// Prints one configuration: batch 1 on one thread, then rayon batches of 16 and 64.
+fn bench_config(scene: &Arc<Scene>, label: &str, cfg: &RolloutConfig, waymax: [Option<f64>; 2]) {
+    let ratio = |v: f64, w: Option<f64>| w.map_or("n/a".to_string(), |w| format!("{:.0}x", v / w));
+    let (single, single_cpu) = measure(cfg.num_steps, || {
+        let mut p = smooth_policy();
+        rollout_sequential(Arc::clone(scene), &mut p, cfg).expect("rollout");
+    });
+    println!(
+        "{:<44} {:>12.0} {:>14} {:>12}",
+        format!("batch 1, 1 thread, {label}"),
+        single,
+        cpu_str(single_cpu),
+        ratio(single, waymax[0])
+    );
+    for batch in [16usize, 64] {
+        let scenes: Vec<Arc<Scene>> = (0..batch).map(|_| Arc::clone(scene)).collect();
+        let (total, total_cpu) = measure(batch * cfg.num_steps, || {
+            let mut p = smooth_policy();
+            rollout_batch(&scenes, &mut p, cfg).expect("rollout");
+        });
+        println!(
+            "{:<44} {:>12.0} {:>14} {:>12}",
+            format!("batch {batch}, rayon, {label}"),
+            total,
+            cpu_str(total_cpu),
+            ratio(total, if batch == 16 { waymax[1] } else { None })
+        );
+    }
+}
+
+fn cpu_str(c: Option<f64>) -> String {
+    c.map_or("n/a".to_string(), |c| format!("{c:.0}"))
+}
+
 fn main() {
     let Some((scene, source)) = load_scene() else {
         println!(
@@ -128,7 +163,6 @@ fn main() {
         "{:<44} {:>12} {:>14} {:>12}",
         "configuration", "steps/s", "steps/CPU-s", "vs Waymax"
     );
-    let cpu_str = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{c:.0}"));
     let only = |f: fn(&mut MetricSet)| {
         let mut m = MetricSet::NONE;
         f(&mut m);
@@ -151,39 +185,41 @@ fn main() {
             ],
         ),
     ] {
-        let ratio =
-            |v: f64, w: Option<f64>| w.map_or("n/a".to_string(), |w| format!("{:.0}x", v / w));
         let cfg = RolloutConfig {
             metrics,
+            ..RolloutConfig::default()
+        };
+        bench_config(&scene, label, &cfg, waymax);
+    }
+    // IDM traffic against log replay in the same run (what the IDM sensitivity evaluation
+    // adds per step): the leader search runs for every controlled object.
+    let mut replay = None;
+    for (label, sim_agents) in [
+        ("log replay, no metrics", SimAgents::LogReplay),
+        (
+            "IDM sim agents, no metrics",
+            SimAgents::Idm(IdmParams::default()),
+        ),
+    ] {
+        let cfg = RolloutConfig {
+            metrics: MetricSet::NONE,
+            sim_agents,
             ..RolloutConfig::default()
         };
         let (single, single_cpu) = measure(cfg.num_steps, || {
             let mut p = smooth_policy();
             rollout_sequential(Arc::clone(&scene), &mut p, &cfg).expect("rollout");
         });
+        let base = *replay.get_or_insert(single);
         println!(
             "{:<44} {:>12.0} {:>14} {:>12}",
             format!("batch 1, 1 thread, {label}"),
             single,
             cpu_str(single_cpu),
-            ratio(single, waymax[0])
+            format!("{:.3}x replay", single / base)
         );
-        for batch in [16usize, 64] {
-            let scenes: Vec<Arc<Scene>> = (0..batch).map(|_| Arc::clone(&scene)).collect();
-            let (total, total_cpu) = measure(batch * cfg.num_steps, || {
-                let mut p = smooth_policy();
-                rollout_batch(&scenes, &mut p, &cfg).expect("rollout");
-            });
-            println!(
-                "{:<44} {:>12.0} {:>14} {:>12}",
-                format!("batch {batch}, rayon, {label}"),
-                total,
-                cpu_str(total_cpu),
-                ratio(total, if batch == 16 { waymax[1] } else { None })
-            );
-        }
     }
-    println!("steps/s = wall clock; steps/CPU-s = per-core rate (process CPU time); vs Waymax = wall steps/s over the real-Waymax figure");
+    println!("steps/s = wall clock; steps/CPU-s = per-core rate (process CPU time); vs Waymax = wall steps/s over the real-Waymax figure (IDM rows: over log replay in this run)");
     println!(
         "real Waymax (docs/waymax-semantics.md, jax 0.10.2, CPU 2 cores): {WAYMAX_STEPS_PER_S_METRICS} scenario-steps/s with overlap + offroad (batch 1 and 16), {WAYMAX_STEPS_PER_S_NONE_B1} / {WAYMAX_STEPS_PER_S_NONE_B16} without metrics (batch 1 / 16)"
     );

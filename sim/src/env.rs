@@ -52,14 +52,8 @@ pub fn step(state: &mut SimState, sdc_action: Option<Action>, agents: &SimAgents
     let scene = Arc::clone(&state.scene);
     let log = &scene.log;
     let sdc = scene.sdc_index();
-    let controls_others = agents.controls_others();
     // Sim agents read every object at t; compute their moves before writing t+1.
-    let agent_moves: Vec<Option<crate::state::KinematicState>> = (0..log.num_objects)
-        .map(|o| {
-            let valid_now = state.sim.valid[state.sim.idx(o, t)];
-            (controls_others && o != sdc && valid_now).then(|| agents.next_state(state, o))
-        })
-        .collect();
+    let agent_moves = agents.moves(state);
     let sim = &mut state.sim;
     for (o, agent_move) in agent_moves.into_iter().enumerate() {
         let cur_i = sim.idx(o, t);

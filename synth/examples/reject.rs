@@ -19,7 +19,9 @@ fn main() {
                 i,
                 attempt as u64,
             ));
-            let Ok(st) = synth::scene::stage(g.family, g.event, &cfg.sdc, &mut rng) else {
+            let Ok(st) =
+                synth::scene::stage(g.family, g.event, &cfg.sdc, &cfg.background, &mut rng)
+            else {
                 continue;
             };
             let rec = synth::record::record(st, "x".into(), &mut rng);

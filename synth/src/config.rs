@@ -257,6 +257,80 @@ impl SdcMix {
     }
 }
 
+/// Objects that stay out of every path: off-street car parks beyond the sidewalks of urban
+/// streets and pedestrians on the walkways. They make up most of a real WOMD scene's tracks
+/// (parked and waiting cars, people on the pavement). Defaults: calibrated against the track
+/// counts of real WOMD (docs/synth.md, "Realism report").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Background {
+    /// Share of the stretches of an urban street side (20–60 m each) that carry a car park.
+    pub car_park_share: f64,
+    /// Rows of perpendicular bays per car park, [lo, hi] inclusive.
+    pub car_park_rows: [usize; 2],
+    /// Share of the bays that hold a car.
+    pub car_park_occupancy: f64,
+    /// Pedestrians placed on the walkways of a map that has them, [lo, hi] inclusive.
+    pub pedestrians: [usize; 2],
+}
+
+impl Default for Background {
+    fn default() -> Self {
+        Self {
+            car_park_share: 0.45,
+            car_park_rows: [1, 3],
+            car_park_occupancy: 0.65,
+            pedestrians: [6, 32],
+        }
+    }
+}
+
+impl Background {
+    /// No car parks and the generator's earlier 2–16 pedestrians.
+    pub fn sparse() -> Self {
+        Self {
+            car_park_share: 0.0,
+            pedestrians: [2, 16],
+            ..Self::default()
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let err = |reason: String| {
+            Err(SynthError::Config {
+                field: "background",
+                reason,
+            })
+        };
+        for (name, p) in [
+            ("car_park_share", self.car_park_share),
+            ("car_park_occupancy", self.car_park_occupancy),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return err(format!("{name} is {p}, outside [0, 1]"));
+            }
+        }
+        for (name, [lo, hi]) in [
+            ("car_park_rows", self.car_park_rows),
+            ("pedestrians", self.pedestrians),
+        ] {
+            if lo > hi {
+                return err(format!("{name} [{lo}, {hi}] must satisfy lo <= hi"));
+            }
+        }
+        if self.car_park_rows[1] > MAX_CAR_PARK_ROWS {
+            return err(format!(
+                "car_park_rows reaches {}, more than {MAX_CAR_PARK_ROWS}",
+                self.car_park_rows[1]
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Car parks deeper than this would reach the next street of a synthetic map.
+pub const MAX_CAR_PARK_ROWS: usize = 4;
+
 /// Everything that determines a synthetic corpus; two runs with equal configs write identical bytes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -273,6 +347,8 @@ pub struct SynthConfig {
     pub families: FamilyMix,
     /// How the SDC drives in mundane scenarios.
     pub sdc: SdcMix,
+    /// Car parks and pedestrians off the roads.
+    pub background: Background,
     /// Attempts per scenario before generation fails (each rejected expert log costs one).
     pub max_attempts: usize,
 }
@@ -286,6 +362,7 @@ impl Default for SynthConfig {
             events: EventMix::default(),
             families: FamilyMix::default(),
             sdc: SdcMix::default(),
+            background: Background::default(),
             max_attempts: 64,
         }
     }
@@ -350,6 +427,7 @@ impl SynthConfig {
             }
         }
         self.sdc.validate()?;
+        self.background.validate()?;
         if self.events.probability(Event::None) > 0.0
             && Family::ALL.iter().all(|f| self.families.weight(*f) <= 0.0)
         {

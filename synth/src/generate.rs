@@ -106,7 +106,7 @@ pub fn generate_scenario(cfg: &SynthConfig, index: usize) -> Result<GeneratedSce
     let mut rejections = Vec::new();
     for attempt in 0..cfg.max_attempts {
         let mut rng = ChaCha8Rng::seed_from_u64(scenario_seed(cfg.seed, index, attempt as u64));
-        let staged = match stage(family, event, &cfg.sdc, &mut rng) {
+        let staged = match stage(family, event, &cfg.sdc, &cfg.background, &mut rng) {
             Ok(s) => s,
             Err(reason) => {
                 rejections.push(format!("staging: {reason}"));

@@ -30,7 +30,7 @@ pub mod signals;
 pub mod stats;
 pub mod world;
 
-pub use config::{Event, EventMix, Family, FamilyMix, SdcMix, SynthConfig};
+pub use config::{Background, Event, EventMix, Family, FamilyMix, SdcMix, SynthConfig};
 pub use error::{Result, SynthError};
 pub use generate::{
     generate, generate_scenario, scenario_id, shard_name, GeneratedScenario, Progress,

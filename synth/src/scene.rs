@@ -2,7 +2,7 @@
 //! background traffic, parked cars, cyclists and pedestrians, and set up spawners.
 
 use crate::agents::{Agent, AgentKind, Idm, Lateral, Route, Script};
-use crate::config::{Event, Family, SdcMix};
+use crate::config::{Background, Event, Family, SdcMix};
 use crate::geom::{Path, Pose};
 use crate::map::{self, LaneKind, RoadMap};
 use crate::world::{extend_route, Spawner, World};
@@ -208,11 +208,13 @@ fn route_through(map: &RoadMap, lane: usize, movement: i32) -> Option<Route> {
     Some(Route::new(map, lanes))
 }
 
-/// Stages one scenario attempt; `sdc_mix` decides how the SDC of a mundane scenario drives.
+/// Stages one scenario attempt; `sdc_mix` decides how the SDC of a mundane scenario drives,
+/// `background` how many objects stand or walk off the roads.
 pub fn stage(
     family: Family,
     event: Event,
     sdc_mix: &SdcMix,
+    background: &Background,
     rng: &mut ChaCha8Rng,
 ) -> Result<Staged, Reject> {
     let mut map = build_map(family, rng);
@@ -729,12 +731,18 @@ pub fn stage(
         crossing_line,
         sdc_lane,
         event,
+        background.pedestrians,
     );
+    // Car parks draw from a stream of their own, so the scene's other draws do not move with
+    // them.
+    let world_seed: u64 = rng.gen();
+    let mut park_rng = ChaCha8Rng::seed_from_u64(world_seed.rotate_left(17) ^ CAR_PARK_STREAM);
+    add_car_parks(&map, &mut agents, &mut park_rng, family, background);
 
     if agents[sdc].hold_until_s > t0 {
         slow_down_behind(&mut agents, sdc);
     }
-    let world_rng = ChaCha8Rng::seed_from_u64(rng.gen());
+    let world_rng = ChaCha8Rng::seed_from_u64(world_seed);
     let mut world = World::new(map, agents, sdc, world_rng, -WARMUP_STEPS);
     world.spawners = spawners;
     world.make_vehicle = background_vehicle;
@@ -779,6 +787,7 @@ fn add_vulnerable_users(
     crossing: Option<Pose>,
     sdc_lane: usize,
     event: Event,
+    pedestrians: [usize; 2],
 ) {
     let corridors = map.corridors.clone();
     for c in corridors.iter().filter(|c| c.urban) {
@@ -803,23 +812,12 @@ fn add_vulnerable_users(
                         } else {
                             rp.h + std::f64::consts::PI
                         };
-                        let mut a = agent(
-                            AgentKind::Vehicle,
+                        agents.push(parked_car(
+                            map,
+                            c.forward_lanes[0],
                             (l, w, h),
-                            Route::new(map, vec![c.forward_lanes[0]]),
-                            0.0,
-                            0.0,
-                            Idm {
-                                v0: 0.0,
-                                headway_s: 1.0,
-                                min_gap_m: 1.0,
-                                accel: 1.0,
-                                decel: 1.0,
-                                max_decel: 1.0,
-                            },
-                        );
-                        a.fixed = Some(Pose::new(x, y, crate::geom::wrap(heading)));
-                        agents.push(a);
+                            Pose::new(x, y, crate::geom::wrap(heading)),
+                        ));
                     }
                     s += l + rng.gen_range(1.0..6.0);
                 }
@@ -877,7 +875,7 @@ fn add_vulnerable_users(
     if walks.is_empty() {
         return;
     }
-    let count = rng.gen_range(2..=16usize);
+    let count = rng.gen_range(pedestrians[0]..=pedestrians[1]);
     let mut placed: Vec<(usize, f64)> = Vec::new();
     for _ in 0..count {
         let l = walks[rng.gen_range(0..walks.len())];
@@ -911,5 +909,128 @@ fn add_vulnerable_users(
         let route = extend_route(map, l, rng);
         let v = idm.v0;
         agents.push(agent(AgentKind::Pedestrian, size, route, s, v, idm));
+    }
+}
+
+/// A car that stands at `pose` for the whole log; `lane` only anchors its (unused) route.
+fn parked_car(map: &RoadMap, lane: usize, size: (f64, f64, f64), pose: Pose) -> Agent {
+    let idm = Idm {
+        v0: 0.0,
+        headway_s: 1.0,
+        min_gap_m: 1.0,
+        accel: 1.0,
+        decel: 1.0,
+        max_decel: 1.0,
+    };
+    let mut a = agent(
+        AgentKind::Vehicle,
+        size,
+        Route::new(map, vec![lane]),
+        0.0,
+        0.0,
+        idm,
+    );
+    a.fixed = Some(pose);
+    a
+}
+
+/// Mixed into the world's seed for the car parks' stream.
+const CAR_PARK_STREAM: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// Bay width along the street and depth across it; aisle between two rows (m).
+const BAY_WIDTH_M: f64 = 2.7;
+const BAY_DEPTH_M: f64 = 5.4;
+const AISLE_M: f64 = 6.0;
+/// Kerb-side clearance of the first row beyond the road edge: past the kerb-side parked
+/// cars (edge + 1.15) and the two walkways (edge + 2.8 … 3.6).
+const CAR_PARK_SETBACK_M: f64 = 4.8;
+/// Least distance of a bay's centre from a road lane's centre line (half a lane, half a car
+/// across, a margin) and from another parked car's centre.
+const ROAD_CLEARANCE_M: f64 = 7.0;
+const CAR_CLEARANCE_M: f64 = 2.5;
+
+/// Off-street car parks beside urban streets: stretches of 20–60 m along either side, a share
+/// of them lined by rows of perpendicular bays beyond the sidewalk, some bays occupied. A bay
+/// is left empty where it would come near a road lane (curves, the cross street of an
+/// intersection) or another object.
+fn add_car_parks(
+    map: &RoadMap,
+    agents: &mut Vec<Agent>,
+    rng: &mut ChaCha8Rng,
+    family: Family,
+    cfg: &Background,
+) {
+    if cfg.car_park_share <= 0.0 {
+        return;
+    }
+    let road_points: Vec<(f64, f64)> = (0..map.lanes.len())
+        .filter(|&l| is_road(map, l))
+        .flat_map(|l| map.lanes[l].path.sample(3.0))
+        .map(|p| (p[0], p[1]))
+        .collect();
+    let mut taken: Vec<(f64, f64)> = agents
+        .iter()
+        .filter_map(|a| a.fixed.map(|p| (p.x, p.y)))
+        .collect();
+    let near = |pts: &[(f64, f64)], x: f64, y: f64, r: f64| {
+        pts.iter()
+            .any(|&(px, py)| (px - x).powi(2) + (py - y).powi(2) < r * r)
+    };
+    let [rows_lo, rows_hi] = cfg.car_park_rows;
+    for c in map.corridors.iter().filter(|c| c.urban) {
+        let len = c.reference.length();
+        for (edge, side) in [(c.right_edge, -1.0), (c.left_edge, 1.0)] {
+            let depth = CAR_PARK_SETBACK_M + rows_hi as f64 * (BAY_DEPTH_M + AISLE_M);
+            // An intersection arm's reference starts at its stop line: keep the parks out of
+            // the corner, where the cross street's parks would be.
+            let mut s = if family == Family::Intersection {
+                edge.abs() + depth + 5.0
+            } else {
+                rng.gen_range(0.0..10.0)
+            };
+            while s < len - 5.0 {
+                let stretch = rng.gen_range(20.0..60.0f64).min(len - 5.0 - s);
+                if rng.gen_bool(cfg.car_park_share) {
+                    let rows = rng.gen_range(rows_lo..=rows_hi);
+                    for row in 0..rows {
+                        let lat = CAR_PARK_SETBACK_M
+                            + BAY_DEPTH_M / 2.0
+                            + row as f64 * (BAY_DEPTH_M + AISLE_M);
+                        let mut b = s + BAY_WIDTH_M / 2.0;
+                        while b < s + stretch - BAY_WIDTH_M / 2.0 {
+                            let at = b;
+                            b += BAY_WIDTH_M;
+                            let occupied = rng.gen_bool(cfg.car_park_occupancy);
+                            let size = car_size(rng);
+                            let nose_in = rng.gen_bool(0.5);
+                            if !occupied {
+                                continue;
+                            }
+                            let (rp, _) = c.reference.eval(at);
+                            let (x, y) = rp.offset(0.0, edge + side * lat);
+                            if near(&taken, x, y, CAR_CLEARANCE_M)
+                                || near(&road_points, x, y, ROAD_CLEARANCE_M)
+                            {
+                                continue;
+                            }
+                            let across = rp.h + side * std::f64::consts::FRAC_PI_2;
+                            let heading = if nose_in {
+                                across
+                            } else {
+                                across + std::f64::consts::PI
+                            };
+                            taken.push((x, y));
+                            agents.push(parked_car(
+                                map,
+                                c.forward_lanes[0],
+                                size,
+                                Pose::new(x, y, crate::geom::wrap(heading)),
+                            ));
+                        }
+                    }
+                }
+                s += stretch;
+            }
+        }
     }
 }

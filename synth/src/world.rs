@@ -76,6 +76,9 @@ pub struct World {
     /// Factor on the desired speed of every vehicle `make_vehicle` spawns (congestion; 1 = free flow).
     pub desired_speed_factor: f64,
     snaps: Vec<Snap>,
+    /// Agents active and not inert at the last snapshot, in index order: the only ones that
+    /// can be a leader or a hazard (most of a scene's objects stand or walk off the roads).
+    movers: Vec<usize>,
     /// Whether `snaps` describes the current state.
     fresh: bool,
     /// Approaches with a vehicle inside the intersection this step.
@@ -101,6 +104,7 @@ impl World {
             make_vehicle: |_, _, r, s, v| Agent::vehicle(r, s, v),
             desired_speed_factor: 1.0,
             snaps: Vec::new(),
+            movers: Vec::new(),
             fresh: false,
             busy_approaches: [false; 4],
         }
@@ -143,9 +147,17 @@ impl World {
                             .mandatory_merge_before
                             .is_some_and(|e| a.s - a.route.cum[li] > e - 25.0),
                     inert: a.fixed.is_some() || sidewalk,
-                    stretch: a.stretch(map),
+                    // Only moving agents advance along their route.
+                    stretch: if a.fixed.is_some() {
+                        1.0
+                    } else {
+                        a.stretch(map)
+                    },
                 }
             })
+            .collect();
+        self.movers = (0..self.snaps.len())
+            .filter(|&j| self.snaps[j].active && !self.snaps[j].inert)
             .collect();
         self.busy_approaches = [false; 4];
         for a in &self.agents {
@@ -445,9 +457,9 @@ impl World {
         let me_changing = lat.changing(s);
         let lane_w = self.map.lanes[route.lanes[route.lane_at(s)]].width;
         let mut best: Option<(f64, f64, usize)> = None;
-        for (j, other) in self.agents.iter().enumerate() {
-            let sn = &self.snaps[j];
-            if j == i || !sn.active || sn.inert || Some(j) == blind_to {
+        for &j in &self.movers {
+            let (other, sn) = (&self.agents[j], &self.snaps[j]);
+            if j == i || Some(j) == blind_to {
                 continue;
             }
             // Pedestrians only follow pedestrians; vehicles see everyone.
@@ -628,9 +640,9 @@ impl World {
     fn hazard_limit(&self, i: usize, me: &Agent) -> Option<Limit> {
         let here = self.snaps[i].pose;
         let mut best: Option<(f64, f64)> = None;
-        for (j, other) in self.agents.iter().enumerate() {
-            let sn = &self.snaps[j];
-            if j == i || !sn.active || sn.inert || other.stalled {
+        for &j in &self.movers {
+            let (other, sn) = (&self.agents[j], &self.snaps[j]);
+            if j == i || other.stalled {
                 continue;
             }
             // Others keep to their lanes: only unusual agents can enter our path unseen.
@@ -828,7 +840,12 @@ impl World {
         let me = &self.agents[i];
         let here = self.snaps[i].pose;
         for (j, other) in self.agents.iter().enumerate() {
-            if j == i || !self.snaps[j].active || other.kind == AgentKind::Pedestrian {
+            // Parked cars never follow anyone.
+            if j == i
+                || !self.snaps[j].active
+                || other.kind == AgentKind::Pedestrian
+                || other.fixed.is_some()
+            {
                 continue;
             }
             let p = self.snaps[j].pose;

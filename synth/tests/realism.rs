@@ -1,10 +1,11 @@
 //! The calibrated default corpus drives like WOMD (issue 19): its SDC progression over the
-//! horizon and its stationary share, measured with `synth::realism` on a small corpus; and
-//! the `sdc` config section parses, defaults and validates.
+//! horizon, its stationary share and its track count, measured with `synth::realism` on a
+//! small corpus; parked cars stand off the roads and apart; and the `sdc` and `background`
+//! config sections parse, default and validate.
 
 use std::path::Path;
 use synth::realism::{summarize, synthetic_stats, ScenarioStats};
-use synth::{SdcMix, SynthConfig};
+use synth::{Background, SdcMix, SynthConfig};
 
 /// The range the median SDC progression must fall in (m): the published agents' 19–41 m,
 /// which is also the inter-quartile range of the real scenes quoted in issue 19 (docs/synth.md).
@@ -49,6 +50,129 @@ fn cruise_only_corpus_drives_far_beyond_the_real_range() {
     };
     let stats = synthetic_stats(&cfg).expect("generation succeeds");
     assert!(value(&stats, "progression p50") > MEDIAN_PROGRESSION_RANGE_M.1);
+}
+
+/// Tracks per scenario in the two shared real WOMD scenes (docs/synth.md, "Realism report"):
+/// 83 and 128 (the tf.Example format's cap).
+const REAL_TRACKS: (f64, f64) = (83.0, 128.0);
+
+#[test]
+fn default_corpus_track_count_lies_in_the_real_range() {
+    let cfg = SynthConfig {
+        scenarios: 80,
+        seed: 12,
+        ..Default::default()
+    };
+    let tracks = value(&synthetic_stats(&cfg).unwrap(), "tracks per scenario");
+    let (lo, hi) = REAL_TRACKS;
+    assert!(
+        (lo..=hi).contains(&tracks),
+        "{tracks:.1} tracks per scenario"
+    );
+    // Without car parks and with the old pedestrian count the corpus has half as many.
+    let sparse = SynthConfig {
+        background: Background::sparse(),
+        ..cfg
+    };
+    let tracks = value(&synthetic_stats(&sparse).unwrap(), "tracks per scenario");
+    assert!(
+        tracks < lo,
+        "sparse corpus: {tracks:.1} tracks per scenario"
+    );
+}
+
+/// Boxes (and heights) of the vehicles that never move in a scenario (parked), at the
+/// current step.
+fn parked_boxes(s: &womd::Scenario) -> Vec<(sim::geometry::Box2, f32)> {
+    let o = &s.objects;
+    (0..o.id.len())
+        .filter(|&i| o.object_type[i] == womd::ObjectType::Vehicle && i != s.sdc_index)
+        .filter(|&i| {
+            let steps: Vec<usize> = (0..s.num_steps())
+                .filter(|&t| o.valid[o.idx(i, t)])
+                .collect();
+            steps.len() == s.num_steps()
+                && steps.iter().all(|&t| {
+                    let k = o.idx(i, t);
+                    o.vel_x[k].hypot(o.vel_y[k]) < 1e-6
+                        && o.x[k] == o.x[o.idx(i, 0)]
+                        && o.y[k] == o.y[o.idx(i, 0)]
+                })
+        })
+        .map(|i| {
+            let k = o.idx(i, s.current_time_index);
+            let b = sim::geometry::Box2 {
+                x: o.x[k] as f32,
+                y: o.y[k] as f32,
+                yaw: o.yaw[k],
+                length: o.length[k],
+                width: o.width[k],
+            };
+            (b, o.z[k] as f32)
+        })
+        .collect()
+}
+
+#[test]
+fn parked_cars_stand_apart_and_off_the_roads() {
+    let cfg = SynthConfig {
+        scenarios: 40,
+        seed: 13,
+        ..Default::default()
+    };
+    let mut parked = 0;
+    for i in 0..cfg.scenarios {
+        let s = synth::generate_scenario(&cfg, i).unwrap().scenario;
+        let edges = synth::checks::EdgeIndex::new(&s);
+        let boxes = parked_boxes(&s);
+        parked += boxes.len();
+        for (a, (b1, z)) in boxes.iter().enumerate() {
+            for (b2, _) in &boxes[a + 1..] {
+                assert!(
+                    !sim::metrics::overlap::has_overlap(b1, b2),
+                    "scenario {i}: parked cars at ({}, {}) and ({}, {}) overlap",
+                    b1.x,
+                    b1.y,
+                    b2.x,
+                    b2.y
+                );
+            }
+            assert!(
+                edges.offroad(b1, *z),
+                "scenario {i}: a parked car at ({}, {}) stands on the road",
+                b1.x,
+                b1.y
+            );
+        }
+    }
+    // About half the scenes are urban, with dozens of parked cars each.
+    assert!(parked > 20 * cfg.scenarios, "{parked} parked cars");
+}
+
+#[test]
+fn background_section_defaults_parses_and_validates() {
+    let p = Path::new("x.yaml");
+    let cfg = SynthConfig::from_yaml_str("scenarios: 10\n", p).unwrap();
+    assert_eq!(cfg.background, Background::default());
+    let cfg = SynthConfig::from_yaml_str(
+        "background:\n  car_park_share: 0.0\n  pedestrians: [2, 16]\n",
+        p,
+    )
+    .unwrap();
+    assert_eq!(cfg.background, Background::sparse());
+    for bad in [
+        "background:\n  car_park_share: 1.5\n",
+        "background:\n  car_park_rows: [3, 1]\n",
+        "background:\n  car_park_rows: [1, 9]\n",
+        "background:\n  pedestrians: [9, 2]\n",
+        "background:\n  parks: 0.1\n",
+    ] {
+        let err = SynthConfig::from_yaml_str(bad, p).unwrap_err().to_string();
+        assert!(
+            err.contains("background") || err.contains("parks"),
+            "{bad}: {err}"
+        );
+    }
 }
 
 #[test]

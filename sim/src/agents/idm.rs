@@ -21,6 +21,7 @@
 //!   A controlled object valid at t stays valid.
 
 use crate::dynamics::DT;
+use crate::geometry::Box2;
 use crate::metrics::overlap::{has_overlap_prepared, PreparedBox};
 use crate::state::{KinematicState, Scene, SimState, Trajectory};
 
@@ -89,26 +90,50 @@ pub fn controls(scene: &Scene, object: usize) -> bool {
     object != scene.sdc_index() && !scene.overlapping_at_start()[object]
 }
 
-/// The leader's gap and speed ahead of `object`, if any.
-pub fn find_leader(state: &SimState, object: usize, p: &IdmParams) -> Option<(f32, f32)> {
-    let sim = &state.sim;
-    let t = state.timestep;
-    let own = sim.box_at(object, t);
+/// Every valid object's box at the state's current step, prepared once for all of the
+/// step's leader searches (with each object's speed), in object order.
+pub struct StepBoxes {
+    boxes: Vec<(usize, PreparedBox, f32)>,
+}
+
+impl StepBoxes {
+    pub fn of(state: &SimState) -> Self {
+        let (sim, t) = (&state.sim, state.timestep);
+        let boxes = (0..sim.num_objects)
+            .filter(|&j| sim.valid[sim.idx(j, t)])
+            .map(|j| {
+                let b = PreparedBox::new(sim.box_at(j, t));
+                (j, b, sim.kinematic(j, t).speed())
+            })
+            .collect();
+        Self { boxes }
+    }
+}
+
+/// The leader's gap and speed ahead of `object`, if any; `boxes` are the state's
+/// [`StepBoxes`].
+pub fn find_leader(
+    state: &SimState,
+    object: usize,
+    p: &IdmParams,
+    boxes: &StepBoxes,
+) -> Option<(f32, f32)> {
+    let own = state.sim.box_at(object, state.timestep);
     let (s, c) = own.yaw.sin_cos();
-    let others: Vec<(usize, PreparedBox)> = (0..sim.num_objects)
-        .filter(|&j| j != object && sim.valid[sim.idx(j, t)])
-        .map(|j| (j, PreparedBox::new(sim.box_at(j, t))))
+    let reach = Reach::new(&own, c, s, p.lookahead_m);
+    let others: Vec<&(usize, PreparedBox, f32)> = boxes
+        .boxes
+        .iter()
+        .filter(|(j, b, _)| *j != object && reach.may_touch(&b.b))
         .collect();
     for k in 0..=p.num_lookahead {
         let d = p.lookahead_m * k as f32 / p.num_lookahead as f32;
-        let mut ahead = own;
-        ahead.x = c.mul_add(d, own.x);
-        ahead.y = s.mul_add(d, own.y);
+        let ahead = ahead_of(&own, c, s, d);
         let ahead_box = PreparedBox::new(ahead);
         let lowest = others
             .iter()
-            .filter(|(_, b)| has_overlap_prepared(&ahead_box, b))
-            .map(|(j, _)| sim.kinematic(*j, t).speed())
+            .filter(|(_, b, _)| has_overlap_prepared(&ahead_box, b))
+            .map(|(_, _, v)| *v)
             .reduce(f32::min);
         if let Some(v_lead) = lowest {
             let (dx, dy) = (own.x - ahead.x, own.y - ahead.y);
@@ -117,6 +142,54 @@ pub fn find_leader(state: &SimState, object: usize, p: &IdmParams) -> Option<(f3
         }
     }
     None
+}
+
+/// `own` moved `d` metres along its heading (cosine `c`, sine `s`).
+fn ahead_of(own: &Box2, c: f32, s: f32, d: f32) -> Box2 {
+    Box2 {
+        x: c.mul_add(d, own.x),
+        y: s.mul_add(d, own.y),
+        ..*own
+    }
+}
+
+/// The region the look-ahead boxes sweep: the segment their centres lie on and the box's
+/// circumscribed radius. An object whose circle stays clear of it by more than float32
+/// rounding can overlap none of the boxes, so it is left out before the exact tests (most
+/// objects of a scene: it makes the leader search about linear in them, same result).
+struct Reach {
+    x: f64,
+    y: f64,
+    c: f64,
+    s: f64,
+    len: f64,
+    radius: f64,
+    scale: f64,
+}
+
+impl Reach {
+    fn new(own: &Box2, c: f32, s: f32, lookahead_m: f32) -> Self {
+        Self {
+            x: own.x as f64,
+            y: own.y as f64,
+            c: c as f64,
+            s: s as f64,
+            len: lookahead_m as f64,
+            radius: own.radius() as f64,
+            scale: own.x.abs().max(own.y.abs()) as f64 + lookahead_m as f64,
+        }
+    }
+
+    fn may_touch(&self, b: &Box2) -> bool {
+        let (dx, dy) = (b.x as f64 - self.x, b.y as f64 - self.y);
+        let along = (dx * self.c + dy * self.s).clamp(0.0, self.len);
+        let (ex, ey) = (dx - along * self.c, dy - along * self.s);
+        let scale = self.scale.max(b.x.abs().max(b.y.abs()) as f64);
+        // Wider than the exact test's own prefilter (1e-3 + 1e-5·scale) by the rounding of
+        // the boxes' centres computed in float32 along the heading.
+        let reach = self.radius + b.radius() as f64 + 1e-2 + 4e-5 * scale;
+        ex * ex + ey * ey <= reach * reach
+    }
 }
 
 /// IDM acceleration for speed `v` with an optional leader (gap, speed).
@@ -135,12 +208,17 @@ pub fn idm_accel(v: f32, leader: Option<(f32, f32)>, p: &IdmParams) -> f32 {
     p.max_accel * (1.0 - free - interaction)
 }
 
-/// One IDM step of `object` from the state's current step.
-pub fn idm_step(state: &SimState, object: usize, p: &IdmParams) -> KinematicState {
+/// One IDM step of `object` from the state's current step (`boxes`: its [`StepBoxes`]).
+pub fn idm_step(
+    state: &SimState,
+    object: usize,
+    p: &IdmParams,
+    boxes: &StepBoxes,
+) -> KinematicState {
     let t = state.timestep;
     let cur = state.sim.kinematic(object, t);
     let v = cur.speed();
-    let accel = idm_accel(v, find_leader(state, object, p), p);
+    let accel = idm_accel(v, find_leader(state, object, p, boxes), p);
     let v_new = DT.mul_add(accel, v).max(0.0);
     follow_log(state.log(), object, &cur, v, v_new)
 }
@@ -217,6 +295,51 @@ mod tests {
         let s_star = 2.0 + 20.0 + 100.0 / (2.0 * 8.0f32.sqrt());
         assert!((a - 2.0 * (1.0 - (1.0f32 / 3.0).powi(4) - (s_star / 5.0).powi(2))).abs() < 1e-3);
         assert!(a < -100.0);
+    }
+
+    #[test]
+    fn the_reach_prefilter_keeps_every_object_a_look_ahead_box_overlaps() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let p = IdmParams::default();
+        let (mut kept, mut touched, mut left_out) = (0, 0, 0);
+        for _ in 0..200_000 {
+            // Far from the origin too, where float32 spacing is coarse.
+            let base = if rng.gen_bool(0.5) { 0.0 } else { 5_000.0 };
+            let own = Box2 {
+                x: base + rng.gen_range(-5.0..5.0),
+                y: base + rng.gen_range(-5.0..5.0),
+                yaw: rng.gen_range(-3.2..3.2),
+                length: rng.gen_range(0.5..12.0),
+                width: rng.gen_range(0.5..3.0),
+            };
+            let other = Box2 {
+                x: own.x + rng.gen_range(-25.0..25.0),
+                y: own.y + rng.gen_range(-25.0..25.0),
+                yaw: rng.gen_range(-3.2..3.2),
+                length: rng.gen_range(0.5..12.0),
+                width: rng.gen_range(0.5..3.0),
+            };
+            let (s, c) = own.yaw.sin_cos();
+            let reach = Reach::new(&own, c, s, p.lookahead_m);
+            let overlaps = (0..=p.num_lookahead).any(|k| {
+                let d = p.lookahead_m * k as f32 / p.num_lookahead as f32;
+                crate::metrics::overlap::has_overlap(&ahead_of(&own, c, s, d), &other)
+            });
+            let may = reach.may_touch(&other);
+            assert!(
+                !overlaps || may,
+                "left out an overlapping object: {own:?} {other:?}"
+            );
+            touched += overlaps as usize;
+            kept += may as usize;
+            left_out += !may as usize;
+        }
+        // Both outcomes occur, and most far objects are left out.
+        assert!(
+            touched > 10_000 && left_out > 100_000,
+            "{touched} {kept} {left_out}"
+        );
     }
 
     /// One object whose log runs along +x at 1 m per step from x = 0, valid 0..n.

@@ -1,6 +1,6 @@
 //! Behaviour of the objects other than the SDC.
 
-use super::idm::{controls, idm_step, IdmParams};
+use super::idm::{controls, idm_step, IdmParams, StepBoxes};
 use crate::dynamics::DT;
 use crate::state::{KinematicState, Scene, SimState};
 
@@ -44,25 +44,35 @@ impl SimAgents {
             .collect()
     }
 
-    /// The next state of a non-SDC `object` that is valid at the current step (its log
-    /// state at t+1 when these agents do not control it).
-    pub fn next_state(&self, state: &SimState, object: usize) -> KinematicState {
-        let cur = state.sim.kinematic(object, state.timestep);
-        let replay = || state.log().kinematic(object, state.timestep + 1);
-        match self {
-            Self::LogReplay => replay(),
-            Self::ConstantVelocity => KinematicState {
-                x: cur.x + cur.vel_x * DT,
-                y: cur.y + cur.vel_y * DT,
-                ..cur
-            },
-            Self::Idm(p) => {
-                if controls(&state.scene, object) {
-                    idm_step(state, object, p)
-                } else {
-                    replay()
-                }
-            }
-        }
+    /// The next state of every object these agents move (`[N]`): a non-SDC object valid at
+    /// the current step, when they control others; `None` for the rest (the SDC, invalid
+    /// objects, everything under log replay), whose next state the caller sets.
+    pub fn moves(&self, state: &SimState) -> Vec<Option<KinematicState>> {
+        let t = state.timestep;
+        let sdc = state.scene.sdc_index();
+        let moved =
+            |o: usize| self.controls_others() && o != sdc && state.sim.valid[state.sim.idx(o, t)];
+        // IDM's leader searches all read the same boxes at t: prepare them once.
+        let boxes = matches!(self, Self::Idm(_)).then(|| StepBoxes::of(state));
+        (0..state.sim.num_objects)
+            .map(|o| {
+                moved(o).then(|| {
+                    let cur = state.sim.kinematic(o, t);
+                    let replay = || state.log().kinematic(o, t + 1);
+                    match (self, &boxes) {
+                        (Self::LogReplay, _) => replay(),
+                        (Self::ConstantVelocity, _) => KinematicState {
+                            x: cur.x + cur.vel_x * DT,
+                            y: cur.y + cur.vel_y * DT,
+                            ..cur
+                        },
+                        (Self::Idm(p), Some(b)) if controls(&state.scene, o) => {
+                            idm_step(state, o, p, b)
+                        }
+                        (Self::Idm(_), _) => replay(),
+                    }
+                })
+            })
+            .collect()
     }
 }
