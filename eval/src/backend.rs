@@ -60,8 +60,45 @@ pub trait StepBackend {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NativeBackend;
 
+/// Who steps the episodes (config `eval.backend`, `--backend`).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendKind {
+    /// The project's simulator (sim).
+    #[default]
+    Native,
+    /// The real Waymax through embedded Python (py_eval).
+    Waymax,
+}
+
+impl BackendKind {
+    /// The name written in configs and outputs.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Native => "native",
+            Self::Waymax => "waymax",
+        }
+    }
+}
+
+impl std::fmt::Display for BackendKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Name of the native backend.
-pub const NATIVE: &str = "native";
+pub const NATIVE: &str = BackendKind::Native.name();
 
 impl StepBackend for NativeBackend {
     fn name(&self) -> &str {

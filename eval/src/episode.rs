@@ -28,17 +28,40 @@ use crate::policy::{reference_policy, Failure, ObservationAdapter, SdcDriver};
 /// Steps a scenario must have: 10 history steps, the current step and 80 future steps.
 pub const SCENARIO_STEPS: usize = INIT_STEPS + EPISODE_STEPS;
 
-/// How the objects other than the SDC move.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How the objects other than the SDC move (config `eval.sim_agents`, `--sim-agents`).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum SimAgentsChoice {
     /// Every other object replays its log (the study's protocol).
     #[default]
+    #[value(name = "log_replay")]
     LogReplay,
     /// Other objects follow their logged path at the IDM speed (Waymax's defaults).
     Idm,
 }
 
+impl std::fmt::Display for SimAgentsChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl SimAgentsChoice {
+    /// The name configs, the command line and output folders use.
+    pub fn name(self) -> &'static str {
+        self.to_sim().name()
+    }
+
     pub(crate) fn to_sim(self) -> SimAgents {
         match self {
             Self::LogReplay => SimAgents::LogReplay,

@@ -44,6 +44,6 @@ pub use episode::{
 pub use error::{EvalError, Result};
 pub use metrics::{Metric, Protocol};
 pub use outcome::Outcome;
-pub use policy::{ObservationPolicy, PolicyError, SdcDriver};
+pub use policy::{ObservationPolicy, PolicyError, ReferenceDriver, SdcDriver};
 pub use strata::Strata;
 pub use study_stats::{Analysis, AnalysisConfig};

@@ -59,6 +59,36 @@ impl SdcDriver<'_> {
     }
 }
 
+/// The drivers that need no trained agent (`--driver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReferenceDriver {
+    #[value(name = "expert_actions")]
+    ExpertActions,
+    #[value(name = "expert_log")]
+    ExpertLog,
+    #[value(name = "constant_velocity")]
+    ConstantVelocity,
+}
+
+impl ReferenceDriver {
+    /// The name the command line uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ExpertActions => "expert_actions",
+            Self::ExpertLog => "expert_log",
+            Self::ConstantVelocity => "constant_velocity",
+        }
+    }
+
+    pub fn driver<'a>(self) -> SdcDriver<'a> {
+        match self {
+            Self::ExpertActions => SdcDriver::ExpertActions,
+            Self::ExpertLog => SdcDriver::ExpertLog,
+            Self::ConstantVelocity => SdcDriver::ConstantVelocity,
+        }
+    }
+}
+
 /// Why one episode failed, and at which step (None: before the first step).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Failure {

@@ -27,7 +27,7 @@ fn main() {
     let rounds: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(3);
     // As in training runs (the reference subprocess inherits it).
     learn::device::reproducible_math();
-    let device = learn::device::select("auto").expect("device");
+    let device = learn::device::select(learn::device::DeviceChoice::Auto).expect("device");
     let mut config = CqlConfig::preset(&preset).expect("preset");
     config.batch_size = batch as usize;
     let shape = ObsShape::default();

@@ -1,21 +1,45 @@
 //! Choosing the device: `auto` takes CUDA when present; asking for CUDA where there is none is an error.
 
+use serde::{Deserialize, Serialize};
 use tch::{Cuda, Device};
 
 use crate::error::{LearnError, Result};
 
-pub fn select(requested: &str) -> Result<Device> {
+/// Where a run computes: `auto` takes CUDA when present (config `train.device`, `--device`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceChoice {
+    #[default]
+    Auto,
+    Cpu,
+    Cuda,
+}
+
+impl DeviceChoice {
+    /// The name configs and the command line use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Cpu => "cpu",
+            Self::Cuda => "cuda",
+        }
+    }
+}
+
+impl std::fmt::Display for DeviceChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+pub fn select(requested: DeviceChoice) -> Result<Device> {
     match requested {
-        "auto" => Ok(Device::cuda_if_available()),
-        "cpu" => Ok(Device::Cpu),
-        "cuda" if Cuda::is_available() => Ok(Device::Cuda(0)),
-        "cuda" => Err(LearnError::Device {
-            requested: requested.into(),
+        DeviceChoice::Auto => Ok(Device::cuda_if_available()),
+        DeviceChoice::Cpu => Ok(Device::Cpu),
+        DeviceChoice::Cuda if Cuda::is_available() => Ok(Device::Cuda(0)),
+        DeviceChoice::Cuda => Err(LearnError::Device {
+            requested: requested.name().into(),
             reason: "libtorch sees no CUDA device (is the CUDA build of torch installed?)".into(),
-        }),
-        other => Err(LearnError::Device {
-            requested: other.into(),
-            reason: "it is not one of auto, cpu, cuda".into(),
         }),
     }
 }

@@ -4,28 +4,22 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context};
+use anyhow::Context;
+use eval::backend::BackendKind;
 use eval::{NativeBackend, StepBackend};
 use py_eval::{PythonChoice, WaymaxBackend};
 
-/// Backend names `--backend` and `eval.backend` accept; the first is the default.
-pub const BACKENDS: [&str; 2] = [eval::backend::NATIVE, py_eval::WAYMAX];
-
-/// Builds the backend `name`; for `waymax` it starts the embedded interpreter with the
+/// Builds the backend `kind`; for `waymax` it starts the embedded interpreter with the
 /// venv `python` (else `PY_EVAL_PYTHON`, else the project's `.venv`) and logs what it got.
-pub fn make(name: &str, python: Option<&Path>) -> anyhow::Result<Box<dyn StepBackend>> {
-    match name {
-        "native" => Ok(Box::new(NativeBackend)),
-        "waymax" => {
+pub fn make(kind: BackendKind, python: Option<&Path>) -> anyhow::Result<Box<dyn StepBackend>> {
+    match kind {
+        BackendKind::Native => Ok(Box::new(NativeBackend)),
+        BackendKind::Waymax => {
             let choice = PythonChoice::resolve(python);
             let backend = WaymaxBackend::new(&choice).context("starting the Waymax backend")?;
             eprintln!("waymax backend: {}", backend.bridge().report.line());
             Ok(Box::new(backend))
         }
-        other => bail!(
-            "unknown backend `{other}` (choose {})",
-            BACKENDS.join(" or ")
-        ),
     }
 }
 

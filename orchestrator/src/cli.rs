@@ -52,8 +52,8 @@ pub enum Command {
 #[derive(Debug, Args)]
 pub struct BackendArgs {
     /// native (the default: the project's simulator) or waymax (the real Waymax through embedded Python).
-    #[arg(long)]
-    pub backend: Option<String>,
+    #[arg(long, value_enum)]
+    pub backend: Option<eval::backend::BackendKind>,
     /// The venv whose packages the Waymax backend's interpreter uses (default: $PY_EVAL_PYTHON, else ./.venv).
     #[arg(long, value_name = "VENV")]
     pub python: Option<PathBuf>,
@@ -71,15 +71,15 @@ pub struct ParityArgs {
     pub seed: u64,
     /// Who drives the SDC: expert_actions (the log's inverse bicycle actions through the dynamics),
     /// constant_velocity, expert_log (log replay), or a trained agent with --agent.
-    #[arg(long, default_value = "expert_actions")]
-    pub driver: String,
+    #[arg(long, value_enum, default_value_t = eval::ReferenceDriver::ExpertActions)]
+    pub driver: eval::ReferenceDriver,
     /// A trained agent as NAME=DIR (overrides --driver).
     #[arg(long, value_name = "NAME=DIR")]
     pub agent: Option<String>,
     /// How the other objects move on both backends: log_replay, or idm (the native `idm`
     /// agents against Waymax's own IDMRoutePolicy).
-    #[arg(long, default_value = "log_replay")]
-    pub sim_agents: String,
+    #[arg(long, value_enum, default_value_t = eval::SimAgentsChoice::LogReplay)]
+    pub sim_agents: eval::SimAgentsChoice,
     /// Episodes per batch (one Waymax compilation per batch shape).
     #[arg(long, default_value_t = 8)]
     pub batch_size: usize,
@@ -90,15 +90,20 @@ pub struct ParityArgs {
     #[arg(long, value_name = "VENV")]
     pub python: Option<PathBuf>,
     /// auto, cpu or cuda (for --agent).
-    #[arg(long, default_value = "auto")]
-    pub device: String,
+    #[arg(long, value_enum, default_value_t = learn::device::DeviceChoice::Auto)]
+    pub device: learn::device::DeviceChoice,
 }
 
 #[derive(Debug, Args)]
 pub struct ScoreArgs {
     /// Score families: heuristic, ensemble, rarity, hybrid (the hybrid brings the other three).
-    #[arg(long, value_delimiter = ',', required_unless_present = "all")]
-    pub kind: Vec<String>,
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        required_unless_present = "all"
+    )]
+    pub kind: Vec<scoring::ScoreKind>,
     /// Every family.
     #[arg(long)]
     pub all: bool,
@@ -162,8 +167,8 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// How the other objects move: log_replay (the study's protocol) or idm.
-    #[arg(long, default_value = "log_replay")]
-    pub sim_agents: String,
+    #[arg(long, value_enum, default_value_t = eval::SimAgentsChoice::LogReplay)]
+    pub sim_agents: eval::SimAgentsChoice,
     /// Scenario ids whose rollouts are written as MCAP logs and PNG filmstrips.
     #[arg(long, num_args = 1..)]
     pub log_episodes: Vec<String>,
@@ -171,8 +176,8 @@ pub struct EvalArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// auto, cpu or cuda.
-    #[arg(long, default_value = "auto")]
-    pub device: String,
+    #[arg(long, value_enum, default_value_t = learn::device::DeviceChoice::Auto)]
+    pub device: learn::device::DeviceChoice,
     #[command(flatten)]
     pub backend: BackendArgs,
 }

@@ -26,8 +26,8 @@ pub struct TrainSection {
     pub validate_every: u64,
     pub checkpoint_every: u64,
     pub validation_transitions: usize,
-    /// `auto`, `cpu` or `cuda`.
-    pub device: String,
+    /// `auto` (CUDA when present), `cpu` or `cuda`.
+    pub device: learn::device::DeviceChoice,
     /// At most this many validation scenarios (the first by sorted id) are rolled out in
     /// closed loop with the metrics of evaluation, with the held-out metrics; 0: none.
     #[serde(
@@ -55,7 +55,7 @@ fn is_default_validation_rollouts(n: &usize) -> bool {
 #[serde(deny_unknown_fields)]
 pub struct EvalSection {
     /// `log_replay` (the study's protocol) or `idm`.
-    pub sim_agents: String,
+    pub sim_agents: eval::SimAgentsChoice,
     pub batch_size: usize,
     pub bootstrap_resamples: usize,
     /// Episodes (the first ones by sorted id) written as MCAP rollout logs and filmstrips.
@@ -63,10 +63,10 @@ pub struct EvalSection {
     /// A second evaluation of the same agents with the other objects driven this way
     /// (`idm` or `log_replay`), reported as a sensitivity run beside the main one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sensitivity_sim_agents: Option<String>,
+    pub sensitivity_sim_agents: Option<eval::SimAgentsChoice>,
     /// Who steps the episodes: `native` (default) or `waymax` (the real Waymax, embedded).
-    #[serde(default = "native_backend", skip_serializing_if = "is_native")]
-    pub backend: String,
+    #[serde(default, skip_serializing_if = "is_native")]
+    pub backend: eval::backend::BackendKind,
     /// Which weights of each run are evaluated: `final` (default; the method as specified)
     /// or `best_validation` (the closed-loop validation with the highest success rate).
     #[serde(default, skip_serializing_if = "is_final")]
@@ -81,13 +81,9 @@ fn is_final(c: &learn::train::Checkpoint) -> bool {
     *c == learn::train::Checkpoint::Final
 }
 
-fn native_backend() -> String {
-    eval::backend::NATIVE.to_string()
-}
-
 // The native default is left out of the serialised config so stage cache keys stay put.
-fn is_native(b: &str) -> bool {
-    b == eval::backend::NATIVE
+fn is_native(b: &eval::backend::BackendKind) -> bool {
+    *b == eval::backend::BackendKind::Native
 }
 
 /// A synthetic evaluation corpus generated from its own seed, with its events over-sampled so
@@ -138,9 +134,11 @@ pub struct AnalysisSection {
     /// The agent every effect is measured against.
     pub baseline: String,
     /// The primary endpoint: a `table.csv` metric column (Holm-corrected across the curated agents).
-    pub primary_endpoint: String,
+    #[serde(with = "by_name")]
+    pub primary_endpoint: eval::Outcome,
     /// The protocol the primary endpoint is read under: `study` or `waymax`.
-    pub primary_protocol: String,
+    #[serde(with = "by_name")]
+    pub primary_protocol: eval::Protocol,
     /// Significance level and the power the minimum detectable difference is stated at.
     pub alpha: f64,
     pub power: f64,
@@ -150,8 +148,8 @@ impl Default for AnalysisSection {
     fn default() -> Self {
         Self {
             baseline: "CQL+BC".into(),
-            primary_endpoint: "collision_rate_pct".into(),
-            primary_protocol: "study".into(),
+            primary_endpoint: eval::Outcome::Metric(eval::Metric::CollisionRate),
+            primary_protocol: eval::Protocol::Study,
             alpha: 0.05,
             power: 0.8,
         }
@@ -161,21 +159,13 @@ impl Default for AnalysisSection {
 impl AnalysisSection {
     /// The analysis settings, with the bootstrap's resamples and seed.
     pub fn to_config(&self, resamples: usize, seed: u64) -> anyhow::Result<eval::AnalysisConfig> {
-        let primary = eval::Outcome::from_column(&self.primary_endpoint).with_context(|| {
-            let names: Vec<&str> = eval::Outcome::ALL.iter().map(|o| o.column()).collect();
-            format!(
-                "config: analysis.primary_endpoint `{}` is not one of {}",
-                self.primary_endpoint,
-                names.join(", ")
-            )
-        })?;
-        let primary_protocol =
-            eval::Protocol::from_name(&self.primary_protocol).with_context(|| {
-                format!(
-                    "config: analysis.primary_protocol must be study or waymax, not {}",
-                    self.primary_protocol
-                )
-            })?;
+        if !learn_agents().contains(&self.baseline.as_str()) {
+            bail!(
+                "config: analysis.baseline `{}` is not one of the agents {}",
+                self.baseline,
+                learn_agents().join(", ")
+            );
+        }
         if !(self.alpha > 0.0 && self.alpha < 1.0 && self.power > 0.0 && self.power < 1.0) {
             bail!("config: analysis.alpha and analysis.power must lie in (0, 1)");
         }
@@ -189,12 +179,59 @@ impl AnalysisSection {
             seed,
             baseline: self.baseline.clone(),
             compared,
-            primary,
-            primary_protocol,
+            primary: self.primary_endpoint,
+            primary_protocol: self.primary_protocol,
             alpha: self.alpha,
             power: self.power,
             ..eval::AnalysisConfig::default()
         })
+    }
+}
+
+/// Serde by name for closed sets whose types keep their own serde form (a protocol, an
+/// outcome column): written as the name, an unknown name refused with the allowed ones.
+mod by_name {
+    use serde::{de::Error, Deserialize, Deserializer, Serializer};
+
+    pub trait Named: Copy + 'static {
+        fn all() -> Vec<Self>;
+        fn name(self) -> &'static str;
+    }
+
+    impl Named for eval::Protocol {
+        fn all() -> Vec<Self> {
+            eval::Protocol::ALL.to_vec()
+        }
+        fn name(self) -> &'static str {
+            eval::Protocol::name(self)
+        }
+    }
+
+    impl Named for eval::Outcome {
+        fn all() -> Vec<Self> {
+            eval::Outcome::ALL.to_vec()
+        }
+        fn name(self) -> &'static str {
+            self.column()
+        }
+    }
+
+    pub fn serialize<T: Named, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(v.name())
+    }
+
+    pub fn deserialize<'de, T: Named, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
+        let text = String::deserialize(d)?;
+        T::all()
+            .into_iter()
+            .find(|v| v.name() == text)
+            .ok_or_else(|| {
+                let names: Vec<&str> = T::all().into_iter().map(T::name).collect();
+                D::Error::custom(format!(
+                    "unknown value `{text}`, expected one of {}",
+                    names.join(", ")
+                ))
+            })
     }
 }
 
@@ -249,12 +286,6 @@ impl SuiteConfig {
         if self.featurize.train_scenarios.is_some() {
             bail!("config: featurize.train_scenarios is set by the split, not by the config");
         }
-        if !["log_replay", "idm"].contains(&self.eval.sim_agents.as_str()) {
-            bail!(
-                "config: eval.sim_agents must be log_replay or idm, not {}",
-                self.eval.sim_agents
-            );
-        }
         let best = learn::train::Checkpoint::BestValidation;
         if self.eval.sensitivity_checkpoint == Some(self.eval.checkpoint) {
             bail!("config: eval.sensitivity_checkpoint must differ from eval.checkpoint");
@@ -266,19 +297,10 @@ impl SuiteConfig {
                 "config: the best_validation checkpoint needs closed-loop validation (train.validation_rollouts > 0)"
             );
         }
-        if let Some(other) = &self.eval.sensitivity_sim_agents {
-            if !["log_replay", "idm"].contains(&other.as_str()) || *other == self.eval.sim_agents {
-                bail!(
-                    "config: eval.sensitivity_sim_agents must be log_replay or idm and differ from eval.sim_agents ({}), not {other}",
-                    self.eval.sim_agents
-                );
-            }
-        }
-        if !crate::backend::BACKENDS.contains(&self.eval.backend.as_str()) {
+        if self.eval.sensitivity_sim_agents == Some(self.eval.sim_agents) {
             bail!(
-                "config: eval.backend must be {}, not {}",
-                crate::backend::BACKENDS.join(" or "),
-                self.eval.backend
+                "config: eval.sensitivity_sim_agents must differ from eval.sim_agents ({})",
+                self.eval.sim_agents
             );
         }
         if self.train.log_every == 0
@@ -355,25 +377,77 @@ mod tests {
     }
 
     #[test]
-    fn eval_backend_is_checked_and_native_is_the_unwritten_default() {
+    fn eval_backend_native_is_the_unwritten_default() {
         let mut cfg = tiny();
-        assert_eq!(cfg.eval.backend, "native");
+        assert_eq!(cfg.eval.backend, eval::backend::BackendKind::Native);
         // The default is not serialised, so stage cache keys of existing runs stay valid.
         let yaml = serde_yaml::to_string(&cfg).unwrap();
         assert!(!yaml.contains("backend"), "{yaml}");
         let back: SuiteConfig = serde_yaml::from_str(&yaml).unwrap();
-        assert_eq!(back.eval.backend, "native");
-        cfg.eval.backend = "waymax".into();
+        assert_eq!(back.eval.backend, eval::backend::BackendKind::Native);
+        cfg.eval.backend = eval::backend::BackendKind::Waymax;
         cfg.validate().unwrap();
         assert!(serde_yaml::to_string(&cfg)
             .unwrap()
             .contains("backend: waymax"));
-        cfg.eval.backend = "jax".into();
-        let err = cfg.validate().unwrap_err().to_string();
+    }
+
+    /// `tiny`'s YAML with `from` replaced by `to` (the text must hold `from`), or with `to`
+    /// appended when `from` is empty.
+    fn tiny_yaml_with(from: &str, to: &str) -> String {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/suite-tiny.yaml");
+        let text = std::fs::read_to_string(path).unwrap();
+        if from.is_empty() {
+            return format!("{text}\n{to}\n");
+        }
+        assert!(text.contains(from), "suite-tiny.yaml holds `{from}`");
+        text.replace(from, to)
+    }
+
+    #[test]
+    fn closed_choices_serialise_by_their_names_and_unknown_ones_are_refused_with_the_allowed_values(
+    ) {
+        // The names stage cache keys were computed from stay what they were.
+        let yaml = serde_yaml::to_string(&tiny()).unwrap();
+        for line in [
+            "device: auto",
+            "sim_agents: log_replay",
+            "primary_protocol: study",
+        ] {
+            assert!(yaml.contains(line), "{line} in {yaml}");
+        }
         assert!(
-            err.contains("eval.backend") && err.contains("native or waymax"),
-            "{err}"
+            yaml.contains("primary_endpoint: collision_rate_pct"),
+            "{yaml}"
         );
+        for (from, to, allowed) in [
+            ("device: auto", "device: gpu", vec!["auto", "cpu", "cuda"]),
+            (
+                "sim_agents: log_replay",
+                "sim_agents: idmm",
+                vec!["log_replay", "idm"],
+            ),
+            ("backend: native", "backend: jax", vec!["native", "waymax"]),
+            (
+                "",
+                "analysis: { primary_protocol: planning }",
+                vec!["waymax", "study"],
+            ),
+            (
+                "",
+                "analysis: { primary_endpoint: collisions }",
+                vec!["collision_rate_pct", "at_fault_collision_pct"],
+            ),
+        ] {
+            let text = tiny_yaml_with(from, to);
+            let err = serde_yaml::from_str::<SuiteConfig>(&text)
+                .map(|_| ())
+                .unwrap_err()
+                .to_string();
+            for name in allowed {
+                assert!(err.contains(name), "{to}: `{name}` not in {err}");
+            }
+        }
     }
 
     #[test]
@@ -383,18 +457,13 @@ mod tests {
         assert_eq!(a.baseline, "CQL+BC");
         assert_eq!(a.compared.len(), 6, "the six curated agents");
         assert!(!a.compared.iter().any(|x| x == "CQL" || x == "CQL+BC"));
-        cfg.analysis.primary_endpoint = "collisions".into();
-        let err = cfg.validate().unwrap_err().to_string();
-        assert!(
-            err.contains("collisions")
-                && err.contains("collision_rate_pct")
-                && err.contains("at_fault_collision_pct"),
-            "{err}"
-        );
+        cfg.analysis.baseline = "CQL+B".into();
+        let err = cfg.analysis.to_config(2000, 0).unwrap_err().to_string();
+        assert!(err.contains("CQL+B") && err.contains("CQL-ARS"), "{err}");
         let mut cfg = tiny();
-        cfg.eval.sensitivity_sim_agents = Some("log_replay".into());
+        cfg.eval.sensitivity_sim_agents = Some(eval::SimAgentsChoice::LogReplay);
         assert!(cfg.validate().unwrap_err().to_string().contains("differ"));
-        cfg.eval.sensitivity_sim_agents = Some("idm".into());
+        cfg.eval.sensitivity_sim_agents = Some(eval::SimAgentsChoice::Idm);
         cfg.validate().unwrap();
         // Naming a sensitivity run leaves the main evaluation's stage key alone.
         let runs = Vec::new();

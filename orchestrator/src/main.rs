@@ -107,13 +107,7 @@ fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {
     let kinds: Vec<scoring::ScoreKind> = if args.all {
         vec![scoring::ScoreKind::Hybrid]
     } else {
-        args.kind
-            .iter()
-            .map(|k| {
-                scoring::ScoreKind::from_name(k)
-                    .with_context(|| format!("unknown score kind `{k}`"))
-            })
-            .collect::<anyhow::Result<_>>()?
+        args.kind.clone()
     };
     let scores = suite::score_only(&cfg, &paths, &kinds)?;
     println!("scores and report in {}", scores.dir.display());
@@ -122,30 +116,23 @@ fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {
 
 fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
     use stages::evaluate::{eval_config, run_agent, run_driver, write_results, RunFacts};
-    let backend_name = args
-        .backend
-        .backend
-        .clone()
-        .unwrap_or_else(|| eval::backend::NATIVE.to_string());
+    let backend_kind = args.backend.backend.unwrap_or_default();
     // First, so a missing Waymax is reported before any data is read.
-    let mut backend = backend::make(&backend_name, args.backend.python.as_deref())?;
-    let device = learn::device::select(&args.device)?;
+    let mut backend = backend::make(backend_kind, args.backend.python.as_deref())?;
+    let device = learn::device::select(args.device)?;
     let files = womd::expand_paths(&args.data)?;
     let scenarios = stages::data::sample_scenarios(&files, args.episodes, args.seed)?;
     let section = config::EvalSection {
-        sim_agents: args.sim_agents.clone(),
+        sim_agents: args.sim_agents,
         batch_size: 64,
         bootstrap_resamples: 2000,
         log_episodes: 0,
         sensitivity_sim_agents: None,
         sensitivity_checkpoint: None,
         checkpoint: Default::default(),
-        backend: backend_name,
+        backend: backend_kind,
     };
     backend::record(&args.out, backend.as_ref())?;
-    if !["log_replay", "idm"].contains(&section.sim_agents.as_str()) {
-        anyhow::bail!("--sim-agents must be log_replay or idm");
-    }
     let cfg = eval_config(&section, args.seed, &args.log_episodes);
     let mut records = Vec::new();
     for (driver, folder) in [
@@ -215,8 +202,8 @@ fn run_suite(args: &cli::RunSuiteArgs) -> anyhow::Result<ExitCode> {
     if let Some(seeds) = args.seeds {
         cfg.seeds = seeds;
     }
-    if let Some(b) = &args.backend.backend {
-        cfg.eval.backend = b.clone();
+    if let Some(b) = args.backend.backend {
+        cfg.eval.backend = b;
     }
     cfg.validate()?;
     let mut paths = suite::default_paths(

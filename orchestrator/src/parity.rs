@@ -10,21 +10,13 @@ use eval::parity::{
     run_parity, write_objects_csv, write_steps_csv, ObjectDiff, LOG_DIVERGENCE_TOL_M, POSE_TOL_M,
     VEL_TOL_MPS, YAW_TOL_RAD,
 };
-use eval::{EvalConfig, NativeBackend, SdcDriver, SimAgentsChoice, StepBackend};
+use eval::{EvalConfig, NativeBackend, SdcDriver, StepBackend};
 
 use crate::cli::ParityArgs;
 use crate::policy::CqlPolicy;
 
 /// Objects listed in the printed summary, largest pose difference first.
 const OBJECTS_PRINTED: usize = 5;
-
-fn sim_agents(name: &str) -> anyhow::Result<SimAgentsChoice> {
-    match name {
-        "log_replay" => Ok(SimAgentsChoice::LogReplay),
-        "idm" => Ok(SimAgentsChoice::Idm),
-        other => anyhow::bail!("--sim-agents {other}: expected log_replay or idm"),
-    }
-}
 
 fn controlled_text(c: Option<bool>) -> &'static str {
     match c {
@@ -55,8 +47,9 @@ fn print_object(d: &ObjectDiff, backends: &[String; 2]) {
 }
 
 pub fn run(args: &ParityArgs) -> anyhow::Result<ExitCode> {
-    let sim_agents = sim_agents(&args.sim_agents)?;
-    let mut waymax = crate::backend::make("waymax", args.python.as_deref())?;
+    let sim_agents = args.sim_agents;
+    let mut waymax =
+        crate::backend::make(eval::backend::BackendKind::Waymax, args.python.as_deref())?;
     let files = womd::expand_paths(&args.data)?;
     let scenarios = crate::stages::data::sample_scenarios(&files, args.episodes, args.seed)?;
     let mut native = NativeBackend;
@@ -72,23 +65,13 @@ pub fn run(args: &ParityArgs) -> anyhow::Result<ExitCode> {
             let (name, dir) = spec
                 .split_once('=')
                 .with_context(|| format!("--agent {spec}: expected NAME=DIR"))?;
-            let device = learn::device::select(&args.device)?;
+            let device = learn::device::select(args.device)?;
             let agent = learn::train::load_agent(std::path::Path::new(dir), device)
                 .with_context(|| format!("loading {dir}"))?;
             policy = CqlPolicy::new(agent, name);
             (SdcDriver::Policy(&mut policy), name.to_string())
         }
-        None => {
-            let d = match args.driver.as_str() {
-                "expert_actions" => SdcDriver::ExpertActions,
-                "expert_log" => SdcDriver::ExpertLog,
-                "constant_velocity" => SdcDriver::ConstantVelocity,
-                other => anyhow::bail!(
-                    "--driver {other}: expected expert_actions, expert_log or constant_velocity"
-                ),
-            };
-            (d, args.driver.clone())
-        }
+        None => (args.driver.driver(), args.driver.name().to_string()),
     };
     eprintln!(
         "parity: {} episodes, driver {driver_name}, sim agents {}, batches of {}",

@@ -101,7 +101,7 @@ pub fn run(
     plan: &StudyPlan,
     out: &Path,
 ) -> anyhow::Result<()> {
-    let device = learn::device::select(&cfg.train.device)?;
+    let device = learn::device::select(cfg.train.device)?;
     // Every variant is checked before anything trains.
     let mut jobs = Vec::new();
     for v in &plan.variants {

@@ -183,7 +183,7 @@ pub fn train_one(
     seed: u64,
 ) -> anyhow::Result<PathBuf> {
     agent_def(agent)?; // an unknown name fails before any stage runs
-    let device = learn::device::select(&cfg.train.device)?;
+    let device = learn::device::select(cfg.train.device)?;
     let setup = prepare_training(cfg, paths, device)?;
     let data = setup.sources.data();
     crate::stages::train::train_one(&paths.work, &data, &cfg.train, agent, seed, device)
@@ -195,7 +195,7 @@ pub fn score_only(
     paths: &SuitePaths,
     kinds: &[scoring::ScoreKind],
 ) -> anyhow::Result<Scores> {
-    let device = learn::device::select(&cfg.train.device)?;
+    let device = learn::device::select(cfg.train.device)?;
     let p = prepare(cfg, paths)?;
     let store_key = store_key(&p.store_dir);
     let inputs = ScoreInputs::for_suite(
@@ -262,9 +262,9 @@ pub fn prepare_training(
 
 pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     let started = Instant::now();
-    let device = learn::device::select(&cfg.train.device)?;
+    let device = learn::device::select(cfg.train.device)?;
     // Before any stage: a missing Waymax should not surface after hours of training.
-    let mut backend = crate::backend::make(&cfg.eval.backend, paths.python.as_deref())?;
+    let mut backend = crate::backend::make(cfg.eval.backend, paths.python.as_deref())?;
     let work = &paths.work;
     let setup = prepare_training(cfg, paths, device)?;
     let TrainingSetup {
@@ -423,7 +423,7 @@ fn sensitivity_configs(cfg: &SuiteConfig) -> Vec<(String, String, SuiteConfig)> 
     let mut out = Vec::new();
     if let Some(sim_agents) = &cfg.eval.sensitivity_sim_agents {
         let mut other = base.clone();
-        other.eval.sim_agents = sim_agents.clone();
+        other.eval.sim_agents = *sim_agents;
         out.push((
             format!("sensitivity-{sim_agents}"),
             format!(

@@ -134,14 +134,14 @@ mod tests {
 
     fn section(batch_size: usize) -> EvalSection {
         EvalSection {
-            sim_agents: "log_replay".into(),
+            sim_agents: eval::SimAgentsChoice::LogReplay,
             batch_size,
             bootstrap_resamples: 10,
             log_episodes: 0,
             sensitivity_sim_agents: None,
             sensitivity_checkpoint: None,
             checkpoint: Default::default(),
-            backend: eval::backend::NATIVE.into(),
+            backend: eval::backend::BackendKind::Native,
         }
     }
 

@@ -26,7 +26,7 @@ use crate::error::{PyEvalError, Result};
 use crate::interpreter::{py_error, Bridge, PythonChoice};
 
 /// Name of this backend.
-pub const WAYMAX: &str = "waymax";
+pub const WAYMAX: &str = eval::backend::BackendKind::Waymax.name();
 
 /// The real Waymax, stepped through the embedded interpreter.
 pub struct WaymaxBackend {

@@ -43,8 +43,8 @@ fn part_dir(parts: &Path, part: Partition) -> PathBuf {
 
 pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
     let cfg = &ctx.cfg;
-    let device = learn::device::select(&cfg.train.device)?;
-    let mut backend = crate::backend::make(&cfg.eval.backend, None)?;
+    let device = learn::device::select(cfg.train.device)?;
+    let mut backend = crate::backend::make(cfg.eval.backend, None)?;
     let (runs, _, root) = runs_and_stage(ctx, device, backend.name())?;
     let out = part_dir(&ctx.parts_dir(&root), part);
     if out.join(RECORDS).exists() {
@@ -92,8 +92,8 @@ pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
 
 pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
     let cfg = &ctx.cfg;
-    let device = learn::device::select(&cfg.train.device)?;
-    let backend = crate::backend::make(&cfg.eval.backend, None)?;
+    let device = learn::device::select(cfg.train.device)?;
+    let backend = crate::backend::make(cfg.eval.backend, None)?;
     let (runs, key, root) = runs_and_stage(ctx, device, backend.name())?;
     if is_done(&root, &key) {
         println!("evaluate: {} is finished", root.display());

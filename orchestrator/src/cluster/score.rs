@@ -161,7 +161,7 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
         })
         .transpose()
         .context("the heuristic scores of the parts do not cover the store once")?;
-    let device = learn::device::select(&cfg.train.device)?;
+    let device = learn::device::select(cfg.train.device)?;
     let inputs = ScoreInputs::for_suite(
         cfg,
         &ctx.work,

@@ -23,7 +23,7 @@ pub(super) fn store_and_scores(ctx: &Context, device: tch::Device) -> anyhow::Re
 
 pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
     agent_def(agent)?; // an unknown name fails before any stage runs
-    let device = learn::device::select(&ctx.cfg.train.device)?;
+    let device = learn::device::select(ctx.cfg.train.device)?;
     let sources = store_and_scores(ctx, device)?;
     let dir = train_one(
         &ctx.work,

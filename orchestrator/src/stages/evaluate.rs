@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use eval::{EpisodeRecord, EvalConfig, Protocol, SdcDriver, SimAgentsChoice, StepBackend};
+use eval::{EpisodeRecord, EvalConfig, Protocol, SdcDriver, StepBackend};
 use womd::Scenario;
 
 use crate::config::{EvalSection, SuiteConfig};
@@ -128,11 +128,7 @@ pub fn read_records(path: &Path) -> anyhow::Result<Vec<EpisodeRecord>> {
 
 pub fn eval_config(section: &EvalSection, seed: u64, keep: &[String]) -> EvalConfig {
     EvalConfig {
-        sim_agents: if section.sim_agents == "idm" {
-            SimAgentsChoice::Idm
-        } else {
-            SimAgentsChoice::LogReplay
-        },
+        sim_agents: section.sim_agents,
         seed,
         batch_size: section.batch_size,
         keep_rollouts: keep.to_vec(),
