@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sim::env::EPISODE_STEPS;
 use sim::geometry::angle_diff_abs;
-use sim::metrics::{MetricResult, MetricSet, StepMetrics};
+use sim::metrics::{MetricResult, MetricSet, SimMetric, StepMetrics};
 use sim::rollout::{Episode, RolloutConfig};
 use sim::state::{KinematicState, Scene, Trajectory};
 use womd::Scenario;
@@ -265,25 +265,24 @@ fn diff_step(
     }
     let missing =
         |name: &str| EvalError::Input(format!("{id}: step {t}: only one backend computed {name}"));
-    for (slot, name, a, b) in [
-        (&mut d.overlap_mismatch, "overlap", &ma.overlap, &mb.overlap),
-        (&mut d.offroad_mismatch, "offroad", &ma.offroad, &mb.offroad),
+    use SimMetric::{KinematicInfeasibility, LogDivergence, Offroad, Overlap};
+    for (slot, metric) in [
+        (&mut d.overlap_mismatch, Overlap),
+        (&mut d.offroad_mismatch, Offroad),
         (
             &mut d.kinematic_infeasibility_mismatch,
-            "kinematic_infeasibility",
-            &ma.kinematic_infeasibility,
-            &mb.kinematic_infeasibility,
+            KinematicInfeasibility,
         ),
     ] {
-        let (n, _, one_sided) = flag_mismatch(a, b, skip);
+        let (n, _, one_sided) = flag_mismatch(&ma[metric], &mb[metric], skip);
         if one_sided {
-            return Err(missing(name));
+            return Err(missing(metric.name()));
         }
         *slot = n;
     }
-    d.sdc_flag_mismatch = sdc_flag_differs(&ma.overlap, &mb.overlap, sdc)
-        || sdc_flag_differs(&ma.offroad, &mb.offroad, sdc);
-    match (&ma.log_divergence, &mb.log_divergence) {
+    d.sdc_flag_mismatch = sdc_flag_differs(&ma[Overlap], &mb[Overlap], sdc)
+        || sdc_flag_differs(&ma[Offroad], &mb[Offroad], sdc);
+    match (&ma[LogDivergence], &mb[LogDivergence]) {
         (Some(a), Some(b)) => {
             for i in (0..a.value.len().min(b.value.len())).filter(|&i| !left_out(skip, i)) {
                 if a.valid[i] != b.valid[i] {
@@ -295,7 +294,7 @@ fn diff_step(
             }
         }
         (None, None) => {}
-        _ => return Err(missing("log_divergence")),
+        _ => return Err(missing(LogDivergence.name())),
     }
     Ok(d)
 }

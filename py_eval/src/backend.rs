@@ -16,7 +16,7 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods}
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sim::agents::{BatchPolicy, IdmParams, SimAgents};
-use sim::metrics::{MetricResult, MetricSet, StepMetrics};
+use sim::metrics::{MetricResult, MetricSet, SimMetric, StepMetrics};
 use sim::rollout::{Episode, RolloutConfig};
 use sim::state::{Scene, SimState, Trajectory};
 use sim::{Action, SimError};
@@ -35,16 +35,9 @@ pub struct WaymaxBackend {
     compile_seconds: f64,
 }
 
+/// Waymax's names of the metrics in `set` (`py_eval.rollout` refuses any other name).
 fn metric_names(set: MetricSet) -> Vec<&'static str> {
-    [
-        (set.log_divergence, "log_divergence"),
-        (set.overlap, "overlap"),
-        (set.offroad, "offroad"),
-        (set.kinematic_infeasibility, "kinematic_infeasibility"),
-    ]
-    .into_iter()
-    .filter_map(|(on, name)| on.then_some(name))
-    .collect()
+    set.iter().map(SimMetric::name).collect()
 }
 
 /// The name `py_eval.rollout` gives `agents`: log replay, or Waymax's own
@@ -111,13 +104,9 @@ fn step_metrics(
     batch: usize,
     n: usize,
 ) -> Result<Vec<StepMetrics>> {
-    let mut out: Vec<StepMetrics> = (0..batch)
-        .map(|_| StepMetrics {
-            timestep,
-            ..StepMetrics::default()
-        })
-        .collect();
-    for name in metric_names(set) {
+    let mut out: Vec<StepMetrics> = (0..batch).map(|_| StepMetrics::at(timestep)).collect();
+    for metric in set.iter() {
+        let name = metric.name();
         let value_name = format!("{name}.value");
         let valid_name = format!("{name}.valid");
         let value = item::<f32>(d, &value_name, batch * n)?;
@@ -128,13 +117,7 @@ fn step_metrics(
                 value: value[b * n..(b + 1) * n].to_vec(),
                 valid: valid[b * n..(b + 1) * n].to_vec(),
             };
-            let slot = match name {
-                "log_divergence" => &mut m.log_divergence,
-                "overlap" => &mut m.overlap,
-                "offroad" => &mut m.offroad,
-                _ => &mut m.kinematic_infeasibility,
-            };
-            *slot = Some(r);
+            m[metric] = Some(r);
         }
     }
     Ok(out)

@@ -15,7 +15,7 @@ use sim::agents::idm::IdmParams;
 use sim::agents::{ScriptedPolicy, SimAgents};
 use sim::convert::{scene_from_scenario, ConvertOptions};
 use sim::dynamics::Action;
-use sim::metrics::MetricSet;
+use sim::metrics::{MetricSet, SimMetric};
 use sim::rollout::{rollout_batch, rollout_sequential, RolloutConfig};
 use sim::state::Scene;
 
@@ -163,19 +163,22 @@ fn main() {
         "{:<44} {:>12} {:>14} {:>12}",
         "configuration", "steps/s", "steps/CPU-s", "vs Waymax"
     );
-    let only = |f: fn(&mut MetricSet)| {
-        let mut m = MetricSet::NONE;
-        f(&mut m);
-        m
-    };
     for (label, metrics, waymax) in [
         (
             "all 4 metrics, every object",
             MetricSet::ALL,
             [Some(WAYMAX_STEPS_PER_S_METRICS); 2],
         ),
-        ("offroad only", only(|m| m.offroad = true), [None, None]),
-        ("overlap only", only(|m| m.overlap = true), [None, None]),
+        (
+            "offroad only",
+            MetricSet::of(&[SimMetric::Offroad]),
+            [None, None],
+        ),
+        (
+            "overlap only",
+            MetricSet::of(&[SimMetric::Overlap]),
+            [None, None],
+        ),
         (
             "no metrics",
             MetricSet::NONE,

@@ -9,7 +9,7 @@ use sim::agents::{
 };
 use sim::dynamics::{forward, inverse_unclipped, DT, MAX_ACCEL, MAX_CURVATURE};
 use sim::golden::{inputs, json, read_json};
-use sim::metrics::MetricSet;
+use sim::metrics::{MetricSet, SimMetric};
 use sim::rollout::{rollout_batch, rollout_sequential, RolloutConfig};
 use sim::state::Scene;
 
@@ -75,9 +75,11 @@ fn log_replay_has_zero_divergence_and_golden_metrics() {
         let mut z_differs = 0;
         for m in std::iter::once(&ep.initial).chain(&ep.steps) {
             let t = m.timestep;
-            let ld = m.log_divergence.as_ref().expect("log divergence");
-            let ov = m.overlap.as_ref().expect("overlap");
-            let off = m.offroad.as_ref().expect("offroad");
+            let ld = m[SimMetric::LogDivergence]
+                .as_ref()
+                .expect("log divergence");
+            let ov = m[SimMetric::Overlap].as_ref().expect("overlap");
+            let off = m[SimMetric::Offroad].as_ref().expect("offroad");
             for o in 0..n {
                 let i = log.idx(o, t);
                 assert_eq!(ld.value[o], 0.0, "{name} log divergence object {o} t {t}");
@@ -232,5 +234,5 @@ fn sim_agents_move_as_specified() {
     assert!(ep
         .steps
         .iter()
-        .all(|m| m.log_divergence.as_ref().expect("ld").value[sdc] == 0.0));
+        .all(|m| m[SimMetric::LogDivergence].as_ref().expect("ld").value[sdc] == 0.0));
 }

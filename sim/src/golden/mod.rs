@@ -25,7 +25,7 @@ use crate::agents::{ScriptedPolicy, SimAgents};
 use crate::dynamics::{forward, inverse_unclipped, Action};
 use crate::error::{Result, SimError};
 use crate::geometry::Box2;
-use crate::metrics::{compute_metrics, overlap, roadgraph, MetricSet, StepMetrics};
+use crate::metrics::{compute_metrics, overlap, roadgraph, MetricSet, SimMetric, StepMetrics};
 use crate::rollout::{rollout, RolloutConfig};
 use crate::spatial::NearestEdgeIndex;
 use crate::state::{Scene, SimState, Trajectory};
@@ -229,14 +229,9 @@ fn check_log_metrics(scene: &Arc<Scene>, lm: &Field<'_>) -> Result<Vec<FieldChec
     for t in 0..g.t {
         state.timestep = t;
         let m = compute_metrics(&state, MetricSet::ALL);
-        let results = [
-            m.log_divergence,
-            m.overlap,
-            m.offroad,
-            m.kinematic_infeasibility,
-        ];
-        for (k, res) in results.iter().enumerate() {
-            let Some(res) = res else { continue };
+        // `expected` holds the metrics in SimMetric::ALL's order.
+        for (k, metric) in SimMetric::ALL.into_iter().enumerate() {
+            let Some(res) = &m[metric] else { continue };
             let (ev, evalid, labels) = &expected[k];
             let (cv, cvalid) = &mut checks[k];
             for o in 0..g.n {
@@ -278,12 +273,7 @@ fn sdc_record(traj: &Trajectory, sdc: usize, m: &StepMetrics) -> SdcRecord {
         vel_x: s.vel_x,
         vel_y: s.vel_y,
         valid: s.valid,
-        metrics: [
-            pick(&m.log_divergence),
-            pick(&m.overlap),
-            pick(&m.offroad),
-            pick(&m.kinematic_infeasibility),
-        ],
+        metrics: SimMetric::ALL.map(|metric| pick(&m[metric])),
         kin_action: m
             .kinematic_action
             .as_ref()

@@ -17,69 +17,147 @@ pub struct MetricResult {
     pub valid: Vec<bool>,
 }
 
+/// The per-step metrics, by Waymax's names (`metrics/metric_factory.py`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SimMetric {
+    LogDivergence,
+    Overlap,
+    Offroad,
+    KinematicInfeasibility,
+}
+
+impl SimMetric {
+    /// Every metric, in Waymax's order.
+    pub const ALL: [SimMetric; 4] = [
+        SimMetric::LogDivergence,
+        SimMetric::Overlap,
+        SimMetric::Offroad,
+        SimMetric::KinematicInfeasibility,
+    ];
+
+    /// Waymax's name of the metric.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::LogDivergence => "log_divergence",
+            Self::Overlap => "overlap",
+            Self::Offroad => "offroad",
+            Self::KinematicInfeasibility => "kinematic_infeasibility",
+        }
+    }
+
+    /// Parses [`SimMetric::name`]; `None` for any other name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    const fn index(self) -> usize {
+        self as usize
+    }
+}
+
 /// Which metrics to compute at each step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct MetricSet {
-    pub log_divergence: bool,
-    pub overlap: bool,
-    pub offroad: bool,
-    pub kinematic_infeasibility: bool,
-}
+pub struct MetricSet([bool; 4]);
 
 impl MetricSet {
     /// All four Waymax metrics.
-    pub const ALL: Self = Self {
-        log_divergence: true,
-        overlap: true,
-        offroad: true,
-        kinematic_infeasibility: true,
-    };
+    pub const ALL: Self = Self([true; 4]);
     /// No metrics.
-    pub const NONE: Self = Self {
-        log_divergence: false,
-        overlap: false,
-        offroad: false,
-        kinematic_infeasibility: false,
-    };
+    pub const NONE: Self = Self([false; 4]);
+
+    /// Exactly `metrics`.
+    pub const fn of(metrics: &[SimMetric]) -> Self {
+        let mut set = [false; 4];
+        let mut i = 0;
+        while i < metrics.len() {
+            set[metrics[i].index()] = true;
+            i += 1;
+        }
+        Self(set)
+    }
+
+    pub const fn contains(self, m: SimMetric) -> bool {
+        self.0[m.index()]
+    }
+
+    /// The metrics of the set, in Waymax's order.
+    pub fn iter(self) -> impl Iterator<Item = SimMetric> {
+        SimMetric::ALL
+            .into_iter()
+            .filter(move |m| self.contains(*m))
+    }
 }
 
-/// The metrics of every object at one step.
+/// The metrics of every object at one step, indexed by [`SimMetric`] (`None` where the
+/// metric was not computed).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepMetrics {
     pub timestep: usize,
-    pub log_divergence: Option<MetricResult>,
-    pub overlap: Option<MetricResult>,
-    pub offroad: Option<MetricResult>,
-    pub kinematic_infeasibility: Option<MetricResult>,
+    results: [Option<MetricResult>; 4],
     /// The unclipped inverse actions kinematic_infeasibility tested, `[N]`.
     pub kinematic_action: Option<Vec<Action>>,
 }
 
+impl StepMetrics {
+    /// No metric computed yet at `timestep`.
+    pub fn at(timestep: usize) -> Self {
+        Self {
+            timestep,
+            ..Self::default()
+        }
+    }
+}
+
+impl std::ops::Index<SimMetric> for StepMetrics {
+    type Output = Option<MetricResult>;
+    fn index(&self, m: SimMetric) -> &Self::Output {
+        &self.results[m.index()]
+    }
+}
+
+impl std::ops::IndexMut<SimMetric> for StepMetrics {
+    fn index_mut(&mut self, m: SimMetric) -> &mut Self::Output {
+        &mut self.results[m.index()]
+    }
+}
+
 /// Computes the chosen metrics at `state.timestep` on `state.sim` (Waymax `run_metrics`).
 pub fn compute_metrics(state: &SimState, set: MetricSet) -> StepMetrics {
-    let (kin, kin_action) = if set.kinematic_infeasibility {
-        let (r, a) = kinematics::kinematic_infeasibility(&state.sim, state.timestep);
-        (Some(r), Some(a))
-    } else {
-        (None, None)
-    };
-    StepMetrics {
-        timestep: state.timestep,
-        log_divergence: set
-            .log_divergence
-            .then(|| log_divergence::log_divergence(&state.sim, &state.scene.log, state.timestep)),
-        overlap: set
-            .overlap
-            .then(|| overlap::overlap(&state.sim, state.timestep)),
-        offroad: set.offroad.then(|| {
-            roadgraph::offroad(
-                &state.sim,
-                state.timestep,
-                &state.scene.roadgraph,
-                &state.scene.road_edges,
-            )
-        }),
-        kinematic_infeasibility: kin,
-        kinematic_action: kin_action,
+    let (t, sim) = (state.timestep, &state.sim);
+    let mut out = StepMetrics::at(t);
+    for m in set.iter() {
+        out[m] = Some(match m {
+            SimMetric::LogDivergence => log_divergence::log_divergence(sim, &state.scene.log, t),
+            SimMetric::Overlap => overlap::overlap(sim, t),
+            SimMetric::Offroad => {
+                roadgraph::offroad(sim, t, &state.scene.roadgraph, &state.scene.road_edges)
+            }
+            SimMetric::KinematicInfeasibility => {
+                let (r, a) = kinematics::kinematic_infeasibility(sim, t);
+                out.kinematic_action = Some(a);
+                r
+            }
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metric_names_round_trip_and_unknown_names_are_none() {
+        for m in SimMetric::ALL {
+            assert_eq!(SimMetric::from_name(m.name()), Some(m));
+        }
+        assert_eq!(SimMetric::from_name("collision"), None);
+        let set = MetricSet::of(&[SimMetric::Offroad, SimMetric::Overlap]);
+        assert_eq!(
+            set.iter().collect::<Vec<_>>(),
+            vec![SimMetric::Overlap, SimMetric::Offroad]
+        );
+        assert!(MetricSet::ALL.iter().eq(SimMetric::ALL));
+        assert_eq!(MetricSet::NONE.iter().count(), 0);
     }
 }
