@@ -138,6 +138,10 @@ pub struct SuiteArgs {
     /// Stage outputs (cache) folder; default runs/<name>.
     #[arg(long)]
     pub work_dir: Option<PathBuf>,
+    /// Pass over corrupt or truncated records of --data with a located warning (file, record,
+    /// byte offset, reason), listed in the report; without it the first one stops the run.
+    #[arg(long)]
+    pub skip_corrupt: bool,
 }
 
 #[derive(Debug, Args)]

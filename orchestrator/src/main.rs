@@ -79,7 +79,8 @@ fn schedule_cmd(args: &cli::ScheduleStudyArgs) -> anyhow::Result<ExitCode> {
 /// The config and run-suite's folders of a pipeline command.
 fn suite_of(args: &cli::SuiteArgs) -> anyhow::Result<(config::SuiteConfig, suite::SuitePaths)> {
     let cfg = load_config(args)?;
-    let paths = suite::default_paths(&cfg.name, args.data.clone(), args.work_dir.clone(), None);
+    let mut paths = suite::default_paths(&cfg.name, args.data.clone(), args.work_dir.clone(), None);
+    paths.skip_corrupt = args.skip_corrupt;
     Ok((cfg, paths))
 }
 
@@ -213,6 +214,7 @@ fn run_suite(args: &cli::RunSuiteArgs) -> anyhow::Result<ExitCode> {
         args.results_dir.clone(),
     );
     paths.python = args.backend.python.clone();
+    paths.skip_corrupt = args.suite.skip_corrupt;
     suite::run(&cfg, &paths)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 //! the eight agents → evaluate → report. Every stage caches its output under the run folder,
 //! keyed by its inputs and config, so a re-run skips finished work and a killed run resumes.
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -30,6 +31,8 @@ pub struct SuitePaths {
     pub published: PathBuf,
     /// The venv of the Waymax backend's interpreter (`--python`), when eval.backend is waymax.
     pub python: Option<PathBuf>,
+    /// Pass over corrupt or truncated input records (`--skip-corrupt`) instead of refusing.
+    pub skip_corrupt: bool,
 }
 
 /// The commit this binary was built from (`build.rs`), not the checkout it runs in.
@@ -123,7 +126,7 @@ fn score_strata(cfg: &SuiteConfig, scores: &Scores, index: &Index) -> anyhow::Re
         )
     })?;
     let train: Vec<f64> = train.values().map(|&v| v as f64).collect();
-    let scenarios = load_scenarios(index.eval_files(), &index.eval)?;
+    let scenarios = load_scenarios(index.eval_files(), &index.eval, index.read_options())?;
     let mut eval_scores = Vec::with_capacity(scenarios.len());
     for s in &scenarios {
         let h = scoring::heuristic::score_scenario(s, &cfg.scoring.heuristic)
@@ -149,7 +152,13 @@ fn prepare(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<Prepared> {
             (synth_shards(&dir)?, Some(dir.join("events.csv")))
         }
     };
-    let mut index = Index::build(&files, &cfg.split, cfg.seed)?;
+    let mut index = Index::build(&files, &cfg.split, cfg.seed, paths.skip_corrupt)?;
+    if !index.skipped.is_empty() {
+        println!(
+            "input: {} corrupt record(s) skipped (--skip-corrupt); every later stage reads past them",
+            index.skipped.len()
+        );
+    }
     let eval_events = attach_eval_corpus(cfg, paths, &mut index)?;
     let strata = evaluation_strata(events_csv.as_deref(), eval_events.as_deref())?;
     println!(
@@ -289,7 +298,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
             // Evaluated before, or in parts on a cluster and merged (`merge evaluate`).
             return read_records(&eval_root.join(RECORDS));
         }
-        let eval_scenarios = load_scenarios(index.eval_files(), &index.eval)?;
+        let eval_scenarios = load_scenarios(index.eval_files(), &index.eval, index.read_options())?;
         let records = evaluate_all(
             &eval_root,
             &eval_scenarios,
@@ -392,7 +401,8 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64() / 60.0,
         std::thread::available_parallelism().map_or(1, |n| n.get()),
         work.display(),
-    ) + &strata_line;
+    ) + &strata_line
+        + &skipped_line(&index.skipped);
     write_results(
         &paths.results,
         &records,
@@ -410,8 +420,48 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         serde_yaml::to_string(cfg)?,
     )?;
     crate::backend::record(&paths.results, backend.as_ref())?;
+    write_skipped(&paths.results, &index.skipped)?;
     println!("results in {}", paths.results.display());
     Ok(())
+}
+
+/// The report header's line on input records `--skip-corrupt` passed over (none: no line).
+fn skipped_line(skipped: &[crate::stages::data::SkippedRecord]) -> String {
+    if skipped.is_empty() {
+        return String::new();
+    }
+    let files: BTreeSet<&Path> = skipped.iter().map(|s| s.file.as_path()).collect();
+    let truncated = skipped.iter().filter(|s| s.ends_file).count();
+    format!(
+        "\n- input: **{} corrupt record(s) skipped** in {} file(s) (`--skip-corrupt`; {} of them ended their file's reading), each in `skipped_records.csv`: {}",
+        skipped.len(),
+        files.len(),
+        truncated,
+        skipped
+            .iter()
+            .take(5)
+            .map(|s| s.error.as_str())
+            .collect::<Vec<_>>()
+            .join("; ")
+            + if skipped.len() > 5 { "; …" } else { "" }
+    )
+}
+
+/// `skipped_records.csv` beside the results: one row per skipped record (file, whether it
+/// ended the file's reading, the located error). Written empty of rows on a clean input.
+fn write_skipped(dir: &Path, skipped: &[crate::stages::data::SkippedRecord]) -> anyhow::Result<()> {
+    use eval::table::csv_field;
+    let path = dir.join("skipped_records.csv");
+    let mut text = String::from("file,ends_file,error\n");
+    for s in skipped {
+        text += &format!(
+            "{},{},{}\n",
+            csv_field(&s.file.display().to_string()),
+            s.ends_file,
+            csv_field(&s.error)
+        );
+    }
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 /// The sensitivity evaluations a config asks for: (results folder, what differs, the config
@@ -468,5 +518,49 @@ pub fn default_paths(
         results: results.unwrap_or_else(|| PathBuf::from("results").join(name)),
         published,
         python: None,
+        skip_corrupt: false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stages::data::SkippedRecord;
+
+    #[test]
+    fn skipped_records_are_counted_in_the_header_and_listed_in_a_csv() {
+        assert_eq!(skipped_line(&[]), "");
+        let skipped = vec![
+            SkippedRecord {
+                file: PathBuf::from("a.tfrecord"),
+                error: "a.tfrecord: record 5 at byte 9000: payload CRC mismatch".into(),
+                ends_file: false,
+            },
+            SkippedRecord {
+                file: PathBuf::from("b.tfrecord"),
+                error: "b.tfrecord: record 8 at byte 7000: truncated, rest of file not read".into(),
+                ends_file: true,
+            },
+        ];
+        let line = skipped_line(&skipped);
+        assert!(
+            line.contains("2 corrupt record(s) skipped** in 2 file(s)"),
+            "{line}"
+        );
+        assert!(line.contains("1 of them ended") && line.contains("record 5 at byte 9000"));
+        let dir = tempfile::tempdir().unwrap();
+        write_skipped(dir.path(), &skipped).unwrap();
+        let csv = std::fs::read_to_string(dir.path().join("skipped_records.csv")).unwrap();
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows.len(), 3, "{csv}");
+        assert_eq!(rows[0], "file,ends_file,error");
+        assert!(
+            rows[1].starts_with("a.tfrecord,false,a.tfrecord: record 5"),
+            "{}",
+            rows[1]
+        );
+        assert!(
+            rows[2].starts_with("b.tfrecord,true,\"b.tfrecord: record 8 at byte 7000: truncated,")
+        );
     }
 }

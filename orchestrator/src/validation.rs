@@ -61,7 +61,7 @@ impl ClosedLoopValidator {
         if ids.is_empty() {
             return Ok(None);
         }
-        let scenarios = load_scenarios(&index.files, &ids)?;
+        let scenarios = load_scenarios(&index.files, &ids, index.read_options())?;
         Ok(Some(Self::new(scenarios, eval)))
     }
 

@@ -62,7 +62,7 @@ pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
         .into_iter()
         .filter(|id| part.contains(id))
         .collect();
-    let scenarios = load_scenarios(&index.files, &ids)?;
+    let scenarios = load_scenarios(&index.files, &ids, index.read_options())?;
     // Written under a private name and renamed, so a retried part leaves one complete copy.
     let tmp = out.with_extension(format!("tmp-{}", std::process::id()));
     let records = evaluate_all(

@@ -4,7 +4,7 @@ use std::collections::BTreeSet;
 
 use anyhow::{bail, Context as _};
 use features::store::{build_part, merge_parts, Dataset, FileSource};
-use womd::{Partition, ReadOptions};
+use womd::Partition;
 
 use super::index::load_index;
 use super::Context;
@@ -26,7 +26,7 @@ pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
     );
     // Other parts' scenarios are passed over by id before they are decoded.
     let wanted = keep.clone();
-    let source = FileSource::new(index.files.clone(), ReadOptions::default())
+    let source = FileSource::new(index.files.clone(), index.read_options())
         .with_id_filter(std::sync::Arc::new(move |id: &str| wanted.contains(id)));
     let pb = progress::bar("featurize", index.files.len() as u64);
     let done = build_part(

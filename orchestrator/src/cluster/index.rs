@@ -55,7 +55,7 @@ pub fn load_index(ctx: &Context) -> anyhow::Result<(Index, Option<PathBuf>)> {
             .with_context(|| format!("parsing the cached index {}", path.display()))?;
         return Ok((index, events));
     }
-    let index = Index::build(&files, &ctx.cfg.split, ctx.cfg.seed)?;
+    let index = Index::build(&files, &ctx.cfg.split, ctx.cfg.seed, ctx.skip_corrupt)?;
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let tmp = dir.join(format!(
         "index-{}.json.tmp-{}",

@@ -129,6 +129,8 @@ pub(crate) struct Context {
     pub cfg: SuiteConfig,
     pub work: PathBuf,
     pub data: Option<Vec<String>>,
+    /// `--skip-corrupt`: the index passes over corrupt input records.
+    pub skip_corrupt: bool,
 }
 
 impl Context {
@@ -154,6 +156,7 @@ impl Context {
             cfg,
             work: paths.work,
             data: paths.data,
+            skip_corrupt: suite.skip_corrupt,
         })
     }
     /// `<work>/parts/<name>`: where the parts of the stage folder `name` go.

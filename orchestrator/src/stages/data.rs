@@ -105,6 +105,17 @@ pub fn synth_shards(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(womd::expand_paths(&[pattern])?)
 }
 
+/// An input record the reader passed over (`--skip-corrupt`): the file, and the located
+/// error (file, record, byte offset, reason). A file whose framing is lost (a bad length or
+/// a truncation) is read no further: its one entry stands for the rest of the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkippedRecord {
+    pub file: PathBuf,
+    pub error: String,
+    /// Reading of the file stopped at this record.
+    pub ends_file: bool,
+}
+
 /// Scenario ids in the input files, and the split.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Index {
@@ -118,13 +129,41 @@ pub struct Index {
     /// evaluation corpus).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub eval_files: Vec<PathBuf>,
+    /// Corrupt records skipped while listing the ids (`--skip-corrupt` only; empty on a
+    /// clean corpus, so the index key of a clean corpus is the same in both modes).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub skipped: Vec<SkippedRecord>,
 }
 
 impl Index {
     /// Lists the ids of every scenario in `files` (duplicates are an error) and splits them.
-    pub fn build(files: &[PathBuf], split: &SplitConfig, seed: u64) -> anyhow::Result<Self> {
-        let ids: Vec<String> = scenario_ids(files)?.into_keys().collect();
-        Self::from_ids(files, ids, split, seed)
+    /// With `skip_corrupt` a corrupt or truncated record is passed over with a located
+    /// warning and listed in [`Index::skipped`]; without it the first one is an error.
+    pub fn build(
+        files: &[PathBuf],
+        split: &SplitConfig,
+        seed: u64,
+        skip_corrupt: bool,
+    ) -> anyhow::Result<Self> {
+        let opts = if skip_corrupt {
+            ReadOptions::skip_corrupt()
+        } else {
+            ReadOptions::default()
+        };
+        let (ids, skipped) = scenario_ids(files, opts)?;
+        let mut index = Self::from_ids(files, ids.into_keys().collect(), split, seed)?;
+        index.skipped = skipped;
+        Ok(index)
+    }
+
+    /// How every later stage reads the index's files: past the records the index skipped,
+    /// strictly when it skipped none.
+    pub fn read_options(&self) -> ReadOptions {
+        if self.skipped.is_empty() {
+            ReadOptions::default()
+        } else {
+            ReadOptions::skip_corrupt()
+        }
     }
 
     /// The split of sorted, distinct `ids`: round(eval_fraction · n) evaluation ids (at least
@@ -162,6 +201,7 @@ impl Index {
             validation,
             eval,
             eval_files: Vec::new(),
+            skipped: Vec::new(),
         })
     }
 
@@ -199,19 +239,45 @@ impl Index {
 }
 
 /// The scenario ids of `files`, sorted, each with the record it is in; an id found twice is an
-/// error naming both records. Ids are read without decoding the scenarios.
-pub fn scenario_ids(files: &[PathBuf]) -> anyhow::Result<BTreeMap<String, String>> {
+/// error naming both records. Ids are read without decoding the scenarios. In skip-corrupt
+/// mode the records passed over come back too, each also printed as a warning.
+pub fn scenario_ids(
+    files: &[PathBuf],
+    opts: ReadOptions,
+) -> anyhow::Result<(BTreeMap<String, String>, Vec<SkippedRecord>)> {
     let mut seen = BTreeMap::new();
     let pb = progress::bar("ids", files.len() as u64);
-    for item in read_scenarios(files, ReadOptions::default()).ids() {
-        let (loc, id) = item.context("reading the input scenarios' ids")?;
+    let mut reader = read_scenarios(files, opts).ids();
+    for item in reader.by_ref() {
+        let (loc, id) = item
+            .context("reading the input scenarios' ids (--skip-corrupt passes over bad records)")?;
         pb.set_message(id.clone());
         if let Some(first) = seen.insert(id.clone(), loc.to_string()) {
             bail!("scenario id {id} appears twice: {first} and {loc}");
         }
     }
     pb.finish_and_clear();
-    Ok(seen)
+    let mut skipped = Vec::new();
+    for report in reader.into_reports() {
+        let last = report.errors.len().saturating_sub(1);
+        for (i, e) in report.errors.iter().enumerate() {
+            let ends_file = report.stopped_early && i == last;
+            eprintln!(
+                "warning: skipped a corrupt record{}: {e}",
+                if ends_file {
+                    " (the rest of the file is unreadable)"
+                } else {
+                    ""
+                }
+            );
+            skipped.push(SkippedRecord {
+                file: report.path.clone(),
+                error: e.to_string(),
+                ends_file,
+            });
+        }
+    }
+    Ok((seen, skipped))
 }
 
 /// `count` scenarios of `files` (all when `None`), drawn by a seeded sample of their sorted
@@ -221,19 +287,23 @@ pub fn sample_scenarios(
     count: Option<usize>,
     seed: u64,
 ) -> anyhow::Result<Vec<Scenario>> {
-    let all: Vec<String> = scenario_ids(files)?.into_keys().collect();
+    let opts = ReadOptions::default();
+    let all: Vec<String> = scenario_ids(files, opts)?.0.into_keys().collect();
     let chosen = eval::sample_ids(&all, count.unwrap_or(all.len()), seed);
-    load_scenarios(files, &chosen.into_iter().collect())
+    load_scenarios(files, &chosen.into_iter().collect(), opts)
 }
 
-/// The scenarios of `ids`, read from `files`, in sorted id order.
-pub fn load_scenarios(files: &[PathBuf], ids: &BTreeSet<String>) -> anyhow::Result<Vec<Scenario>> {
+/// The scenarios of `ids`, read from `files` with `opts`, in sorted id order.
+pub fn load_scenarios(
+    files: &[PathBuf],
+    ids: &BTreeSet<String>,
+    opts: ReadOptions,
+) -> anyhow::Result<Vec<Scenario>> {
     let mut out = Vec::with_capacity(ids.len());
     // Records of other scenarios are passed over by id, before they are decoded.
     let wanted = std::sync::Arc::new(ids.clone());
     let keep = move |id: &str| wanted.contains(id);
-    let reader =
-        read_scenarios(files, ReadOptions::default()).with_id_filter(std::sync::Arc::new(keep));
+    let reader = read_scenarios(files, opts).with_id_filter(std::sync::Arc::new(keep));
     for item in reader {
         let (_, s) = item.context("reading scenarios")?;
         if ids.contains(&s.id) {

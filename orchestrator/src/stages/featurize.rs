@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use features::store::{build_store, Dataset, FileSource, StoreConfig};
-use womd::ReadOptions;
 
 use super::data::Index;
 use super::{is_done, json, mark_done, stable_hash, stage_dir};
@@ -51,7 +50,7 @@ pub fn featurize_stage(
     let (key, dir, cfg) = store_stage(root, index, cfg)?;
     if !is_done(&dir, &key) {
         let keep: BTreeSet<String> = index.train.union(&index.validation).cloned().collect();
-        let source = FileSource::new(index.files.clone(), ReadOptions::default())
+        let source = FileSource::new(index.files.clone(), index.read_options())
             .with_id_filter(std::sync::Arc::new(move |id: &str| keep.contains(id)));
         let pb = progress::bar("featurize", index.files.len() as u64);
         let report = build_store(

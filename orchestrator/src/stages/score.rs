@@ -83,7 +83,7 @@ pub fn heuristic_of(
     keys: &TransitionKeys,
     cfg: &ScoringConfig,
 ) -> anyhow::Result<ScoreSet> {
-    let scenarios = load_scenarios(&index.files, ids)?;
+    let scenarios = load_scenarios(&index.files, ids, index.read_options())?;
     Ok(scoring::score_heuristic(
         scenarios.into_iter().map(Ok),
         keys,
