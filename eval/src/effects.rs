@@ -13,13 +13,6 @@ use crate::stats;
 use crate::study_stats::{Analysis, Contrast, Effect, Estimate, ProtocolAnalysis};
 use crate::table::{csv_field, num, write_file, PublishedRow};
 
-/// The curated agents of each sampling family: (family, timestep agent, scenario agent).
-pub const FAMILIES: [(&str, &str, &str); 3] = [
-    ("heuristic", "CQL-H", "CQL-HS"),
-    ("uncertainty", "CQL-E", "CQL-ES"),
-    ("behavior", "CQL-AR", "CQL-ARS"),
-];
-
 /// Writes `summary.csv`.
 pub fn write_summary(path: &Path, an: &Analysis) -> Result<()> {
     let mut s = String::from(
@@ -330,7 +323,7 @@ pub fn findings_markdown(an: &Analysis) -> String {
                 fmt_p(e.p_holm),
             );
         }
-        let scale_terms: Vec<(&str, f64)> = FAMILIES
+        let scale_terms: Vec<(&str, f64)> = scoring::agents::families()
             .iter()
             .flat_map(|(_, t, sc)| [(*t, 1.0 / 3.0), (*sc, -1.0 / 3.0)])
             .collect();
@@ -341,7 +334,7 @@ pub fn findings_markdown(an: &Analysis) -> String {
             unit,
             None,
         ));
-        let mut family_effects: Vec<(&str, Option<f64>)> = FAMILIES
+        let mut family_effects: Vec<(&str, Option<f64>)> = scoring::agents::families()
             .iter()
             .map(|(f, t, sc)| {
                 let c = pa.contrast(&[(t, 0.5), (sc, 0.5), (base, -1.0)], o, slot, cfg.level);
@@ -353,7 +346,12 @@ pub fn findings_markdown(an: &Analysis) -> String {
                 .total_cmp(&b.1.unwrap_or(f64::INFINITY))
         });
         if let [(best, Some(_)), (second, Some(_)), ..] = family_effects.as_slice() {
-            let agents = |f: &str| FAMILIES.iter().find(|x| x.0 == f).map(|x| (x.1, x.2));
+            let agents = |f: &str| {
+                scoring::agents::families()
+                    .into_iter()
+                    .find(|x| x.0 == f)
+                    .map(|x| (x.1, x.2))
+            };
             if let (Some((bt, bs)), Some((st, ss))) = (agents(best), agents(second)) {
                 let ordering: Vec<String> = family_effects
                     .iter()

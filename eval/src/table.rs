@@ -16,17 +16,13 @@ use crate::strata::Strata;
 /// Family of the reference rows.
 pub const REFERENCE_FAMILY: &str = "reference";
 
-/// Family and scale of the study's agents (`paper-results.csv`), `reference` for the
-/// built-in references, empty for anything else.
+/// Family and scale of the study's agents (`paper-results.csv`, from the agent table
+/// `scoring::agents`), `reference` for the built-in references, empty for anything else.
 pub fn family_scale(agent: &str) -> (&'static str, &'static str) {
+    if let Some(a) = scoring::agents::agent(agent) {
+        return (a.family(), a.scale());
+    }
     match agent {
-        "CQL" | "CQL+BC" => ("baseline", ""),
-        "CQL-H" => ("heuristic", "timestep"),
-        "CQL-HS" => ("heuristic", "scenario"),
-        "CQL-E" => ("uncertainty", "timestep"),
-        "CQL-ES" => ("uncertainty", "scenario"),
-        "CQL-AR" => ("behavior", "timestep"),
-        "CQL-ARS" => ("behavior", "scenario"),
         crate::policy::EXPERT_LOG_NAME
         | crate::policy::EXPERT_ACTIONS_NAME
         | crate::policy::CONSTANT_VELOCITY_NAME => (REFERENCE_FAMILY, ""),

@@ -237,10 +237,7 @@ mod by_name {
 
 /// The eight agents' names, in table order.
 fn learn_agents() -> Vec<&'static str> {
-    crate::stages::train::AGENTS
-        .iter()
-        .map(|a| a.name)
-        .collect()
+    scoring::agents::agent_names()
 }
 
 /// Everything `run-suite` does, resolved; written beside every output it makes.

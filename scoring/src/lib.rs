@@ -14,6 +14,7 @@
 //! - [`keys`], [`scoreset`], [`io`]: alignment by key, the score type, the files.
 //! - [`report`], [`events`]: what each score picks.
 
+pub mod agents;
 pub mod config;
 pub mod ensemble;
 pub mod error;
@@ -29,6 +30,7 @@ pub mod report;
 pub mod scoreset;
 pub mod stats;
 
+pub use agents::{AgentDef, Sampling, AGENTS};
 pub use config::ScoringConfig;
 pub use ensemble::{score_ensemble, EnsembleConfig, ScoutPredictions, VoteMode};
 pub use error::{Result, ScoringError};

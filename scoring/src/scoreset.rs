@@ -50,6 +50,15 @@ impl ScoreKind {
             Self::Hybrid => "hybrid",
         }
     }
+    /// The published table's family of the agents sampled by this score.
+    pub fn family(self) -> &'static str {
+        match self {
+            Self::Heuristic => "heuristic",
+            Self::Ensemble => "uncertainty",
+            Self::Rarity => "behavior",
+            Self::Hybrid => "hybrid",
+        }
+    }
     /// Parses [`ScoreKind::name`].
     pub fn from_name(s: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == s)

@@ -20,64 +20,7 @@ use crate::config::{SuiteConfig, TrainSection};
 use crate::progress;
 use crate::validation::ClosedLoopValidator;
 
-/// How an agent's batches are drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Sampling {
-    Uniform,
-    Scores(ScoreKind, Level),
-}
-
-/// One of the study's agents.
-#[derive(Debug, Clone, Copy)]
-pub struct AgentDef {
-    pub name: &'static str,
-    pub bc: bool,
-    pub sampling: Sampling,
-}
-
-/// The study's eight agents, in the published table's order.
-pub const AGENTS: [AgentDef; 8] = [
-    AgentDef {
-        name: "CQL",
-        bc: false,
-        sampling: Sampling::Uniform,
-    },
-    AgentDef {
-        name: "CQL+BC",
-        bc: true,
-        sampling: Sampling::Uniform,
-    },
-    AgentDef {
-        name: "CQL-H",
-        bc: true,
-        sampling: Sampling::Scores(ScoreKind::Heuristic, Level::Timestep),
-    },
-    AgentDef {
-        name: "CQL-HS",
-        bc: true,
-        sampling: Sampling::Scores(ScoreKind::Heuristic, Level::Scenario),
-    },
-    AgentDef {
-        name: "CQL-E",
-        bc: true,
-        sampling: Sampling::Scores(ScoreKind::Ensemble, Level::Timestep),
-    },
-    AgentDef {
-        name: "CQL-ES",
-        bc: true,
-        sampling: Sampling::Scores(ScoreKind::Ensemble, Level::Scenario),
-    },
-    AgentDef {
-        name: "CQL-AR",
-        bc: true,
-        sampling: Sampling::Scores(ScoreKind::Rarity, Level::Timestep),
-    },
-    AgentDef {
-        name: "CQL-ARS",
-        bc: true,
-        sampling: Sampling::Scores(ScoreKind::Rarity, Level::Scenario),
-    },
-];
+pub use scoring::agents::{AgentDef, Sampling, AGENTS};
 
 /// A folder-safe form of an agent name (`CQL+BC` → `CQL_BC`).
 pub fn folder_name(agent: &str) -> String {
