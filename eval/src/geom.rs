@@ -1,12 +1,8 @@
 //! Small 2-D geometry in f64 shared by the metric protocols: angle wrapping,
 //! point-to-segment distances and projections onto polylines.
 
-use std::f64::consts::{PI, TAU};
 
-/// Wraps an angle to [−π, π).
-pub fn wrap(a: f64) -> f64 {
-    (a + PI).rem_euclid(TAU) - PI
-}
+pub use sim::geometry::wrap_angle as wrap;
 
 /// Euclidean distance between two points.
 pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -77,6 +73,7 @@ pub fn unit(a: [f64; 2], b: [f64; 2]) -> Option<[f64; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     #[test]
     fn wrap_range() {

@@ -1,16 +1,7 @@
 //! Planar geometry: the ego frame, polyline resampling and nearest-point queries.
 
-use std::f64::consts::PI;
 
-/// Wraps an angle to [−π, π).
-pub fn wrap(theta: f64) -> f64 {
-    let w = (theta + PI).rem_euclid(2.0 * PI) - PI;
-    if w >= PI {
-        -PI
-    } else {
-        w
-    }
-}
+pub use sim::geometry::wrap_angle as wrap;
 
 /// The SDC-centred frame at one step: x forward along the SDC heading, y to its left.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -146,6 +137,7 @@ pub fn segment_dist2(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     #[test]
     fn ego_frame_rotates_by_minus_yaw() {

@@ -22,6 +22,19 @@ pub fn wrap_yaw(h: f32) -> f32 {
     r - PI_F32
 }
 
+/// Wraps a float64 angle to [−π, π): the one wrap the float64 code of every crate uses
+/// (rounding can bring `(a + π) mod 2π − π` to π itself, which maps to −π).
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w >= PI {
+        -PI
+    } else {
+        w
+    }
+}
+
 /// Absolute angular difference in [0, π], for comparing headings across the ±π seam.
 #[inline]
 pub fn angle_diff_abs(a: f64, b: f64) -> f64 {
@@ -98,6 +111,27 @@ mod tests {
             let h = i as f32 * 0.013;
             let w = wrap_yaw(h);
             assert!((-PI_F32..PI_F32).contains(&w) || w == PI_F32, "{h} -> {w}");
+        }
+    }
+
+    #[test]
+    fn the_float64_wrap_maps_to_the_half_open_interval() {
+        use std::f64::consts::PI;
+        assert_eq!(wrap_angle(PI), -PI);
+        assert_eq!(wrap_angle(-PI), -PI);
+        assert_eq!(wrap_angle(0.25), 0.25);
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert!((wrap_angle(-3.0 * PI / 2.0) - PI / 2.0).abs() < 1e-12);
+        // Just below π the unguarded form rounds to π itself.
+        let below = f64::from_bits(PI.to_bits() - 1);
+        assert!(
+            (-PI..PI).contains(&wrap_angle(below)),
+            "{}",
+            wrap_angle(below)
+        );
+        for i in -3000..3000 {
+            let w = wrap_angle(i as f64 * 0.0137);
+            assert!((-PI..PI).contains(&w), "{i}: {w}");
         }
     }
 

@@ -236,10 +236,7 @@ impl Path {
     }
 }
 
-/// Wraps an angle to [−π, π).
-pub fn wrap(a: f64) -> f64 {
-    (a + PI).rem_euclid(2.0 * PI) - PI
-}
+pub use sim::geometry::wrap_angle as wrap;
 
 /// Quintic smoothstep on [0, 1] and its derivative (zero slope and curvature at both ends).
 pub fn smoothstep(x: f64) -> (f64, f64) {

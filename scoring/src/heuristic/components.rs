@@ -12,17 +12,7 @@ use crate::stats::clip01;
 /// Component values at one step, in [`super::COMPONENTS`] order.
 pub type Components = [f64; 5];
 
-/// Wraps an angle difference to [−π, π) in float64.
-#[inline]
-pub fn wrap_f64(a: f64) -> f64 {
-    use std::f64::consts::PI;
-    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if w >= PI {
-        -PI
-    } else {
-        w
-    }
-}
+pub use sim::geometry::wrap_angle as wrap_f64;
 
 /// Road-edge and lane-centre segment grids of a scenario's map (both payloads: for
 /// tf.Example input the polylines are the ones rebuilt from roadgraph samples).
