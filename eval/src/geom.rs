@@ -1,7 +1,6 @@
 //! Small 2-D geometry in f64 shared by the metric protocols: angle wrapping,
 //! point-to-segment distances and projections onto polylines.
 
-
 pub use sim::geometry::wrap_angle as wrap;
 
 /// Euclidean distance between two points.

@@ -1,6 +1,5 @@
 //! Planar geometry: the ego frame, polyline resampling and nearest-point queries.
 
-
 pub use sim::geometry::wrap_angle as wrap;
 
 /// The SDC-centred frame at one step: x forward along the SDC heading, y to its left.

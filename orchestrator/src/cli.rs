@@ -184,6 +184,14 @@ pub struct EvalArgs {
     pub device: learn::device::DeviceChoice,
     #[command(flatten)]
     pub backend: BackendArgs,
+    /// Take the batch size, bootstrap resamples and analysis (baseline, primary endpoint,
+    /// α, power) from this preset's `eval` and `analysis` sections (default: batch 64,
+    /// 2,000 resamples, the default analysis).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// The same from a config file.
+    #[arg(long, conflicts_with = "preset")]
+    pub config: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

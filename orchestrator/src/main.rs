@@ -115,6 +115,10 @@ fn score_cmd(args: &cli::ScoreArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `orchestrator eval`'s episodes per batch and bootstrap resamples without `--preset`.
+const DEFAULT_EVAL_BATCH: usize = 64;
+const DEFAULT_RESAMPLES: usize = 2000;
+
 fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
     use stages::evaluate::{eval_config, run_agent, run_driver, write_results, RunFacts};
     let backend_kind = args.backend.backend.unwrap_or_default();
@@ -123,10 +127,19 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
     let device = learn::device::select(args.device)?;
     let files = womd::expand_paths(&args.data)?;
     let scenarios = stages::data::sample_scenarios(&files, args.episodes, args.seed)?;
+    let settings = match (&args.preset, &args.config) {
+        (Some(name), _) => Some(config::preset(name)?),
+        (None, Some(path)) => Some(config::SuiteConfig::from_file(path)?),
+        (None, None) => None,
+    };
     let section = config::EvalSection {
         sim_agents: args.sim_agents,
-        batch_size: 64,
-        bootstrap_resamples: 2000,
+        batch_size: settings
+            .as_ref()
+            .map_or(DEFAULT_EVAL_BATCH, |c| c.eval.batch_size),
+        bootstrap_resamples: settings
+            .as_ref()
+            .map_or(DEFAULT_RESAMPLES, |c| c.eval.bootstrap_resamples),
         log_episodes: 0,
         sensitivity_sim_agents: None,
         sensitivity_checkpoint: None,
@@ -166,14 +179,20 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
     }
     let published = suite::default_paths("eval", None, None, None).published;
     let header = format!(
-        "# Evaluation\n\n- {} episodes, sim agents {}, seed {}, backend {}",
+        "# Evaluation\n\n- {} episodes, sim agents {}, seed {}, backend {}; batches of {}, {} bootstrap resamples{}",
         scenarios.len(),
         args.sim_agents,
         args.seed,
-        backend.name()
+        backend.name(),
+        section.batch_size,
+        section.bootstrap_resamples,
+        settings
+            .as_ref()
+            .map_or(String::new(), |c| format!(" (from config `{}`)", c.name))
     );
-    let analysis =
-        config::AnalysisSection::default().to_config(section.bootstrap_resamples, args.seed)?;
+    let analysis = settings
+        .map_or_else(config::AnalysisSection::default, |c| c.analysis)
+        .to_config(section.bootstrap_resamples, args.seed)?;
     write_results(
         &args.out,
         &records,
