@@ -174,6 +174,17 @@ impl FamilyMix {
     }
 }
 
+/// Every named share of a config section lies in [0, 1].
+fn check_shares(field: &'static str, shares: &[(&str, f64)]) -> Result<()> {
+    match shares.iter().find(|(_, p)| !(0.0..=1.0).contains(p)) {
+        Some((name, p)) => Err(SynthError::Config {
+            field,
+            reason: format!("{name} is {p}, outside [0, 1]"),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// How the SDC drives in mundane scenarios (event scenarios stage their own SDC): shares of
 /// the slow behaviours that WOMD's logs are full of and a free-flowing SDC never shows; the
 /// rest cruise at the road's speed. Defaults: calibrated against real WOMD (docs/synth.md,
@@ -231,16 +242,15 @@ impl SdcMix {
                 reason,
             })
         };
-        for (name, p) in [
-            ("parked", self.parked),
-            ("waiting", self.waiting),
-            ("congested", self.congested),
-            ("intersection_green", self.intersection_green),
-        ] {
-            if !(0.0..=1.0).contains(&p) {
-                return err(format!("{name} is {p}, outside [0, 1]"));
-            }
-        }
+        check_shares(
+            "sdc",
+            &[
+                ("parked", self.parked),
+                ("waiting", self.waiting),
+                ("congested", self.congested),
+                ("intersection_green", self.intersection_green),
+            ],
+        )?;
         let total = self.parked + self.waiting + self.congested;
         if total > 1.0 + 1e-9 {
             return err(format!("parked + waiting + congested = {total} > 1"));
@@ -302,14 +312,13 @@ impl Background {
                 reason,
             })
         };
-        for (name, p) in [
-            ("car_park_share", self.car_park_share),
-            ("car_park_occupancy", self.car_park_occupancy),
-        ] {
-            if !(0.0..=1.0).contains(&p) {
-                return err(format!("{name} is {p}, outside [0, 1]"));
-            }
-        }
+        check_shares(
+            "background",
+            &[
+                ("car_park_share", self.car_park_share),
+                ("car_park_occupancy", self.car_park_occupancy),
+            ],
+        )?;
         for (name, [lo, hi]) in [
             ("car_park_rows", self.car_park_rows),
             ("pedestrians", self.pedestrians),
