@@ -323,7 +323,8 @@ pub fn findings_markdown(an: &Analysis) -> String {
                 fmt_p(e.p_holm),
             );
         }
-        let scale_terms: Vec<(&str, f64)> = scoring::agents::families()
+        let families = scoring::agents::families();
+        let scale_terms: Vec<(&str, f64)> = families
             .iter()
             .flat_map(|(_, t, sc)| [(*t, 1.0 / 3.0), (*sc, -1.0 / 3.0)])
             .collect();
@@ -334,7 +335,7 @@ pub fn findings_markdown(an: &Analysis) -> String {
             unit,
             None,
         ));
-        let mut family_effects: Vec<(&str, Option<f64>)> = scoring::agents::families()
+        let mut family_effects: Vec<(&str, Option<f64>)> = families
             .iter()
             .map(|(f, t, sc)| {
                 let c = pa.contrast(&[(t, 0.5), (sc, 0.5), (base, -1.0)], o, slot, cfg.level);
@@ -346,12 +347,7 @@ pub fn findings_markdown(an: &Analysis) -> String {
                 .total_cmp(&b.1.unwrap_or(f64::INFINITY))
         });
         if let [(best, Some(_)), (second, Some(_)), ..] = family_effects.as_slice() {
-            let agents = |f: &str| {
-                scoring::agents::families()
-                    .into_iter()
-                    .find(|x| x.0 == f)
-                    .map(|x| (x.1, x.2))
-            };
+            let agents = |f: &str| families.iter().find(|x| x.0 == f).map(|x| (x.1, x.2));
             if let (Some((bt, bs)), Some((st, ss))) = (agents(best), agents(second)) {
                 let ordering: Vec<String> = family_effects
                     .iter()

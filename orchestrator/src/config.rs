@@ -159,17 +159,17 @@ impl Default for AnalysisSection {
 impl AnalysisSection {
     /// The analysis settings, with the bootstrap's resamples and seed.
     pub fn to_config(&self, resamples: usize, seed: u64) -> anyhow::Result<eval::AnalysisConfig> {
-        if !learn_agents().contains(&self.baseline.as_str()) {
+        if !scoring::agents::agent_names().contains(&self.baseline.as_str()) {
             bail!(
                 "config: analysis.baseline `{}` is not one of the agents {}",
                 self.baseline,
-                learn_agents().join(", ")
+                scoring::agents::agent_names().join(", ")
             );
         }
         if !(self.alpha > 0.0 && self.alpha < 1.0 && self.power > 0.0 && self.power < 1.0) {
             bail!("config: analysis.alpha and analysis.power must lie in (0, 1)");
         }
-        let compared = learn_agents()
+        let compared = scoring::agents::agent_names()
             .into_iter()
             .filter(|a| *a != self.baseline && *a != "CQL")
             .map(String::from)
@@ -233,11 +233,6 @@ mod by_name {
                 ))
             })
     }
-}
-
-/// The eight agents' names, in table order.
-fn learn_agents() -> Vec<&'static str> {
-    scoring::agents::agent_names()
 }
 
 /// Everything `run-suite` does, resolved; written beside every output it makes.
