@@ -1,35 +1,42 @@
 //! Who steps the episodes. Evaluation drives the SDC from Rust and leaves the stepping
-//! (dynamics, sim agents, per-step metrics) to a [`StepBackend`]: the native simulator
-//! ([`NativeBackend`], sim's batched rollout) or another implementation of the same
-//! Waymax semantics, such as the real Waymax driven through embedded Python (`py_eval`).
-//! Both take the same converted [`Scene`]s, call the same [`BatchPolicy`] once per step
-//! for the whole batch and return [`Episode`]s of the same shape, so everything
-//! downstream (protocols, tables, logs, parity) is backend-agnostic.
+//! (dynamics, sim agents, per-step metrics) to a [`StepBackend`], which names itself and
+//! starts a [`Session`] over a batch of scenes: the native simulator ([`NativeBackend`],
+//! sim's [`NativeSession`]) or another implementation of the same Waymax semantics, such
+//! as the real Waymax driven through embedded Python (`py_eval`). [`rollout_batch`] runs
+//! sim's one rollout loop over either, so both take the same converted [`Scene`]s, call
+//! the same [`BatchPolicy`] once per step for the whole batch and return [`Episode`]s of
+//! the same shape; everything downstream (protocols, tables, logs, parity) is
+//! backend-agnostic.
 
 use std::sync::Arc;
 
 use sim::agents::BatchPolicy;
-use sim::rollout::{rollout_batch, Episode, RolloutConfig};
-use sim::state::Scene;
+use sim::dynamics::Action;
+use sim::metrics::StepMetrics;
+use sim::rollout::{run, Episode, NativeSession, RolloutConfig, Session};
+use sim::state::{Scene, SimState};
 
 /// The error a backend may return; anything `Send + Sync` converts into it with `?`.
 pub type BackendError = Box<dyn std::error::Error + Send + Sync>;
 
-/// A simulator that rolls out batches of episodes with the SDC driven by a Rust policy.
+/// A session started by a [`StepBackend`], its errors boxed (still typed underneath:
+/// `downcast_ref` recovers a `sim::SimError`).
+pub type BackendSession<'a> = Box<dyn Session<Error = BackendError> + 'a>;
+
+/// A simulator that starts batches of episodes for the rollout loop.
 pub trait StepBackend {
     /// The name written in outputs (`native`, `waymax`).
     fn name(&self) -> &str;
 
-    /// Rolls out one episode per scene: reset at step 10, then `cfg.num_steps` steps,
-    /// calling `policy` once per step with every episode's state (unless it does not
-    /// control the SDC) and recording `cfg.metrics` at the reset step and after each step.
-    /// Each [`Episode::state`] holds the whole simulated trajectory.
-    fn rollout_batch(
-        &mut self,
+    /// Starts a session over `scenes` that simulates `cfg.sim_agents` and records
+    /// `cfg.metrics`; `controls_sdc` says whether the SDC will be driven by actions (a
+    /// JIT backend compiles a different program for a logged SDC).
+    fn start<'a>(
+        &'a mut self,
         scenes: &[Arc<Scene>],
-        policy: &mut dyn BatchPolicy,
         cfg: &RolloutConfig,
-    ) -> std::result::Result<Vec<Episode>, BackendError>;
+        controls_sdc: bool,
+    ) -> std::result::Result<BackendSession<'a>, BackendError>;
 
     /// The objects (`[scene][object]`) that `cfg.sim_agents` control in each of `scenes`,
     /// as this backend decides it; `None` when the backend does not say. Parity compares
@@ -43,8 +50,8 @@ pub trait StepBackend {
         Ok(None)
     }
 
-    /// Seconds the last [`StepBackend::rollout_batch`] spent compiling (a JIT backend's
-    /// first call per batch shape); excluded from its measured speed.
+    /// Seconds the last session spent compiling (a JIT backend's first call per batch
+    /// shape); excluded from its measured speed.
     fn compile_seconds(&self) -> f64 {
         0.0
     }
@@ -56,7 +63,60 @@ pub trait StepBackend {
     }
 }
 
-/// The native simulator: sim's rayon-parallel batched rollout.
+/// Rolls out one episode per scene on `backend`: reset at step 10, then `cfg.num_steps`
+/// steps, `policy` called once per step with every episode's state (unless it does not
+/// control the SDC), `cfg.metrics` recorded at the reset step and after each step. Each
+/// [`Episode::state`] holds the whole simulated trajectory.
+pub fn rollout_batch(
+    backend: &mut dyn StepBackend,
+    scenes: &[Arc<Scene>],
+    policy: &mut dyn BatchPolicy,
+    cfg: &RolloutConfig,
+) -> std::result::Result<Vec<Episode>, BackendError> {
+    let mut session = backend.start(scenes, cfg, policy.controls_sdc())?;
+    run(&mut *session, policy, cfg.num_steps)
+}
+
+/// A session whose errors are boxed into [`BackendError`].
+struct Boxed<S>(S);
+
+impl<S> Session for Boxed<S>
+where
+    S: Session,
+    S::Error: std::error::Error + Send + Sync + 'static,
+{
+    type Error = BackendError;
+
+    fn reset(&mut self) -> std::result::Result<Vec<StepMetrics>, BackendError> {
+        Ok(self.0.reset()?)
+    }
+
+    fn states(&self) -> &[SimState] {
+        self.0.states()
+    }
+
+    fn step(
+        &mut self,
+        actions: &[Option<Action>],
+    ) -> std::result::Result<Vec<StepMetrics>, BackendError> {
+        Ok(self.0.step(actions)?)
+    }
+
+    fn finish(&mut self) -> Vec<SimState> {
+        self.0.finish()
+    }
+}
+
+/// `session` as a [`BackendSession`].
+pub fn boxed<'a, S>(session: S) -> BackendSession<'a>
+where
+    S: Session + 'a,
+    S::Error: std::error::Error + Send + Sync + 'static,
+{
+    Box::new(Boxed(session))
+}
+
+/// The native simulator: sim's rayon-parallel [`NativeSession`].
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NativeBackend;
 
@@ -105,13 +165,13 @@ impl StepBackend for NativeBackend {
         NATIVE
     }
 
-    fn rollout_batch(
-        &mut self,
+    fn start<'a>(
+        &'a mut self,
         scenes: &[Arc<Scene>],
-        policy: &mut dyn BatchPolicy,
         cfg: &RolloutConfig,
-    ) -> std::result::Result<Vec<Episode>, BackendError> {
-        Ok(rollout_batch(scenes, policy, cfg)?)
+        _controls_sdc: bool,
+    ) -> std::result::Result<BackendSession<'a>, BackendError> {
+        Ok(boxed(NativeSession::new(scenes, cfg)))
     }
 
     fn controlled_objects(

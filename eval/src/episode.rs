@@ -19,7 +19,7 @@ use sim::rollout::{Episode, RolloutConfig};
 use sim::state::{Scene, Trajectory};
 use womd::Scenario;
 
-use crate::backend::{NativeBackend, StepBackend};
+use crate::backend::{rollout_batch, NativeBackend, StepBackend};
 use crate::error::{EvalError, Result};
 use crate::map::MapInfo;
 use crate::metrics::{self, EpisodeView, Metric, MetricValues, Protocol, ProtocolResult};
@@ -344,16 +344,14 @@ pub(crate) fn roll(
         SdcDriver::Policy(p) => {
             let ctxs = ready.iter().filter_map(|p| p.ctx.clone()).collect();
             let mut adapter = ObservationAdapter::new(&mut **p, ctxs, policy_rows);
-            let eps = backend
-                .rollout_batch(&scenes, &mut adapter, rollout_cfg)
+            let eps = rollout_batch(backend, &scenes, &mut adapter, rollout_cfg)
                 .map_err(|e| backend_err(&*backend, e))?;
             Ok((eps, adapter.failures))
         }
         other => {
             let mut policy: Box<dyn BatchPolicy + Send> = reference_policy(other)
                 .ok_or_else(|| EvalError::Input("no reference policy".into()))?;
-            let eps = backend
-                .rollout_batch(&scenes, policy.as_mut(), rollout_cfg)
+            let eps = rollout_batch(backend, &scenes, policy.as_mut(), rollout_cfg)
                 .map_err(|e| backend_err(&*backend, e))?;
             let n = eps.len();
             Ok((eps, vec![None; n]))

@@ -5,16 +5,50 @@ mod common;
 
 use std::sync::Arc;
 
+use eval::backend::{boxed, BackendSession};
 use eval::parity::{run_parity, POSE_TOL_M};
 use eval::{BackendError, EvalConfig, NativeBackend, SdcDriver, StepBackend};
-use sim::agents::BatchPolicy;
-use sim::rollout::{Episode, RolloutConfig};
-use sim::state::Scene;
+use sim::metrics::StepMetrics;
+use sim::rollout::{NativeSession, RolloutConfig, Session};
+use sim::state::{Scene, SimState};
+use sim::{Action, SimError};
 
-/// The native simulator with the SDC's x at `timestep` moved by `dx` metres afterwards.
+/// The native simulator with the SDC's x at `timestep` moved by `dx` metres once the
+/// rollout is over (nothing downstream of the step sees it).
 struct Shifted {
     timestep: usize,
     dx: f32,
+}
+
+struct ShiftedSession {
+    inner: NativeSession,
+    timestep: usize,
+    dx: f32,
+}
+
+impl Session for ShiftedSession {
+    type Error = SimError;
+
+    fn reset(&mut self) -> Result<Vec<StepMetrics>, SimError> {
+        self.inner.reset()
+    }
+
+    fn states(&self) -> &[SimState] {
+        self.inner.states()
+    }
+
+    fn step(&mut self, actions: &[Option<Action>]) -> Result<Vec<StepMetrics>, SimError> {
+        self.inner.step(actions)
+    }
+
+    fn finish(&mut self) -> Vec<SimState> {
+        let mut states = self.inner.finish();
+        for s in &mut states {
+            let i = s.sim.idx(s.scene.sdc_index(), self.timestep);
+            s.sim.x[i] += self.dx;
+        }
+        states
+    }
 }
 
 impl StepBackend for Shifted {
@@ -22,19 +56,17 @@ impl StepBackend for Shifted {
         "shifted"
     }
 
-    fn rollout_batch(
-        &mut self,
+    fn start<'a>(
+        &'a mut self,
         scenes: &[Arc<Scene>],
-        policy: &mut dyn BatchPolicy,
         cfg: &RolloutConfig,
-    ) -> Result<Vec<Episode>, BackendError> {
-        let mut eps = NativeBackend.rollout_batch(scenes, policy, cfg)?;
-        for e in &mut eps {
-            let sdc = e.state.scene.sdc_index();
-            let i = e.state.sim.idx(sdc, self.timestep);
-            e.state.sim.x[i] += self.dx;
-        }
-        Ok(eps)
+        _controls_sdc: bool,
+    ) -> Result<BackendSession<'a>, BackendError> {
+        Ok(boxed(ShiftedSession {
+            inner: NativeSession::new(scenes, cfg),
+            timestep: self.timestep,
+            dx: self.dx,
+        }))
     }
 }
 

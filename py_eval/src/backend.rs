@@ -1,23 +1,24 @@
 //! [`WaymaxBackend`]: eval's [`StepBackend`] on the real Waymax.
 //!
-//! Per batch: the scenes become numpy arrays ([`crate::arrays`], one move of each
-//! buffer, no per-element conversion), `py_eval.rollout.BatchRollout` builds and resets
-//! the Waymax state, and every step the Rust policy sees the states Waymax produced
+//! Per batch ([`StepBackend::start`] gives sim's rollout loop a session): the scenes
+//! become numpy arrays ([`crate::arrays`], one move of each buffer, no per-element
+//! conversion), `py_eval.rollout.BatchRollout` builds and resets the Waymax state, and every step the Rust policy sees the states Waymax produced
 //! (copied back from numpy into the episodes' [`SimState`]s), returns the SDC actions,
 //! and Waymax steps the batch. Waymax's own metrics come back each step as arrays.
 //! The other objects replay their log, or (`SimAgents::Idm` at Waymax's defaults) are
 //! driven by Waymax's own `IDMRoutePolicy`, which also decides which objects it controls
-//! ([`StepBackend::controlled_objects`]).
+//! ([`StepBackend::controlled_objects`]). A rollout that cannot go on (past the log's end,
+//! the wrong number of actions) stays a typed [`SimError`] inside [`PyEvalError::Sim`].
 
 use std::sync::Arc;
 
-use eval::backend::{BackendError, StepBackend};
+use eval::backend::{boxed, BackendError, BackendSession, StepBackend};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use sim::agents::{BatchPolicy, IdmParams, SimAgents};
+use sim::agents::{IdmParams, SimAgents};
 use sim::metrics::{MetricResult, MetricSet, SimMetric, StepMetrics};
-use sim::rollout::{Episode, RolloutConfig};
+use sim::rollout::{RolloutConfig, Session};
 use sim::state::{Scene, SimState, Trajectory};
 use sim::{Action, SimError};
 
@@ -261,36 +262,47 @@ impl WaymaxBackend {
     pub fn bridge(&self) -> &'static Bridge {
         self.bridge
     }
+}
 
-    fn rollout(
-        &mut self,
-        scenes: &[Arc<Scene>],
-        policy: &mut dyn BatchPolicy,
-        cfg: &RolloutConfig,
-    ) -> Result<Vec<Episode>> {
-        let sim_agents = sim_agents_name(&cfg.sim_agents)?;
-        if scenes.is_empty() {
+/// A batch on the real Waymax: the `py_eval.rollout.BatchRollout` holds the state in
+/// Python between steps; [`Session::states`] are the copies the policy reads.
+struct WaymaxSession<'a> {
+    backend: &'a mut WaymaxBackend,
+    scenes: Vec<Arc<Scene>>,
+    metrics: MetricSet,
+    sim_agents: &'static str,
+    controls_sdc: bool,
+    rollout: Option<Py<PyAny>>,
+    states: Vec<SimState>,
+}
+
+impl Session for WaymaxSession<'_> {
+    type Error = PyEvalError;
+
+    fn reset(&mut self) -> Result<Vec<StepMetrics>> {
+        if self.scenes.is_empty() {
             return Ok(Vec::new());
         }
-        let batch = scenes.len();
-        let n = scenes[0].num_objects();
-        let controls_sdc = policy.controls_sdc();
-        let names = metric_names(cfg.metrics);
-        let mut states: Vec<SimState> = scenes
+        let (batch, n) = (self.scenes.len(), self.scenes[0].num_objects());
+        let t0 = sim::env::INIT_STEPS - 1;
+        let mut states: Vec<SimState> = self
+            .scenes
             .iter()
             .map(|s| SimState {
                 scene: Arc::clone(s),
                 sim: Trajectory::filled_invalid(s.num_objects(), s.num_steps()),
-                timestep: 0,
+                timestep: t0,
             })
             .collect();
+        let names = metric_names(self.metrics);
         let (rollout, initial, compile) = Python::attach(|py| -> Result<_> {
-            let arrays = to_pydict(py, scenes)?;
+            let arrays = to_pydict(py, &self.scenes)?;
             let names = PyList::new(py, &names).map_err(|e| py_error(py, "metric names", e))?;
             let r = self
+                .backend
                 .rollout_class
                 .bind(py)
-                .call1((arrays, names, controls_sdc, sim_agents))
+                .call1((arrays, names, self.controls_sdc, self.sim_agents))
                 .map_err(|e| py_error(py, "building the Waymax state", e))?;
             let out = r
                 .call_method0("reset")
@@ -301,92 +313,83 @@ impl WaymaxBackend {
                     what: "reset".into(),
                     reason: e.to_string(),
                 })?;
-            let t0 = sim::env::INIT_STEPS - 1;
             check_timestep(&out, batch, t0)?;
             write_back(&out, "trajectory.", &mut states, None)?;
-            let initial = step_metrics(&out, cfg.metrics, t0, batch, n)?;
+            let initial = step_metrics(&out, self.metrics, t0, batch, n)?;
             let compile: f64 = r
                 .getattr("compile_seconds")
                 .and_then(|v| v.extract())
                 .map_err(|e| py_error(py, "compile_seconds", e))?;
             Ok((r.unbind(), initial, compile))
         })?;
-        self.compile_seconds = compile;
-        for s in &mut states {
-            s.timestep = sim::env::INIT_STEPS - 1;
-        }
-        let mut steps: Vec<Vec<StepMetrics>> = (0..batch)
-            .map(|_| Vec::with_capacity(cfg.num_steps))
-            .collect();
-        let mut sdc_actions: Vec<Vec<Option<Action>>> = vec![Vec::new(); batch];
-        for _ in 0..cfg.num_steps {
-            let t = states[0].timestep;
-            if t + 1 >= states[0].sim.num_steps {
-                return Err(SimError::PastEnd {
-                    scenario_id: states[0].scene.scenario_id.clone(),
-                    timestep: t,
-                    num_steps: states[0].sim.num_steps,
-                }
-                .into());
+        self.backend.compile_seconds = compile;
+        self.rollout = Some(rollout);
+        self.states = states;
+        Ok(initial)
+    }
+
+    fn states(&self) -> &[SimState] {
+        &self.states
+    }
+
+    fn step(&mut self, actions: &[Option<Action>]) -> Result<Vec<StepMetrics>> {
+        let (Some(rollout), Some(first)) = (&self.rollout, self.states.first()) else {
+            return Ok(Vec::new());
+        };
+        let (batch, n) = (self.states.len(), first.sim.num_objects);
+        let t = first.timestep;
+        if t + 1 >= first.sim.num_steps {
+            return Err(SimError::PastEnd {
+                scenario_id: first.scene.scenario_id.clone(),
+                timestep: t,
+                num_steps: first.sim.num_steps,
             }
-            let actions: Vec<Option<Action>> = if controls_sdc {
-                let refs: Vec<&SimState> = states.iter().collect();
-                let a = policy.act(&refs);
-                if a.len() != batch {
-                    return Err(SimError::PolicyActions {
-                        expected: batch,
-                        got: a.len(),
-                        timestep: t,
-                    }
-                    .into());
-                }
-                a.into_iter().map(Some).collect()
-            } else {
-                vec![None; batch]
-            };
-            let flat: Vec<f32> = actions
-                .iter()
-                .flat_map(|a| {
-                    let a = a.unwrap_or_default();
-                    [a.accel, a.curvature]
-                })
-                .collect();
-            let metrics = Python::attach(|py| -> Result<Vec<StepMetrics>> {
-                let arr = PyArray1::from_vec(py, flat)
-                    .reshape([batch, 2])
-                    .map_err(|e| py_error(py, "passing the SDC actions", e))?;
-                let out = rollout
-                    .bind(py)
-                    .call_method1("step", (arr,))
-                    .map_err(|e| py_error(py, &format!("Waymax step {t} -> {}", t + 1), e))?;
-                let out = out
-                    .cast_into::<PyDict>()
-                    .map_err(|e| PyEvalError::Returned {
-                        what: "step".into(),
-                        reason: e.to_string(),
-                    })?;
-                check_timestep(&out, batch, t + 1)?;
-                write_back(&out, "", &mut states, Some(t + 1))?;
-                step_metrics(&out, cfg.metrics, t + 1, batch, n)
-            })?;
-            for (b, (m, a)) in metrics.into_iter().zip(actions).enumerate() {
-                steps[b].push(m);
-                sdc_actions[b].push(a);
-                states[b].timestep = t + 1;
-            }
+            .into());
         }
-        Ok(states
-            .into_iter()
-            .zip(initial)
-            .zip(steps.into_iter().zip(sdc_actions))
-            .map(|((state, initial), (steps, sdc_actions))| Episode {
-                scenario_id: state.scene.scenario_id.clone(),
-                initial,
-                steps,
-                sdc_actions,
-                state,
+        if actions.len() != batch {
+            return Err(SimError::PolicyActions {
+                expected: batch,
+                got: actions.len(),
+                timestep: t,
+            }
+            .into());
+        }
+        let flat: Vec<f32> = actions
+            .iter()
+            .flat_map(|a| {
+                let a = a.unwrap_or_default();
+                [a.accel, a.curvature]
             })
-            .collect())
+            .collect();
+        let metrics = self.metrics;
+        let states = &mut self.states;
+        let out = Python::attach(|py| -> Result<Vec<StepMetrics>> {
+            let arr = PyArray1::from_vec(py, flat)
+                .reshape([batch, 2])
+                .map_err(|e| py_error(py, "passing the SDC actions", e))?;
+            let out = rollout
+                .bind(py)
+                .call_method1("step", (arr,))
+                .map_err(|e| py_error(py, &format!("Waymax step {t} -> {}", t + 1), e))?;
+            let out = out
+                .cast_into::<PyDict>()
+                .map_err(|e| PyEvalError::Returned {
+                    what: "step".into(),
+                    reason: e.to_string(),
+                })?;
+            check_timestep(&out, batch, t + 1)?;
+            write_back(&out, "", states, Some(t + 1))?;
+            step_metrics(&out, metrics, t + 1, batch, n)
+        })?;
+        for s in states.iter_mut() {
+            s.timestep = t + 1;
+        }
+        Ok(out)
+    }
+
+    fn finish(&mut self) -> Vec<SimState> {
+        self.rollout = None;
+        std::mem::take(&mut self.states)
     }
 }
 
@@ -422,13 +425,22 @@ impl StepBackend for WaymaxBackend {
         WAYMAX
     }
 
-    fn rollout_batch(
-        &mut self,
+    fn start<'a>(
+        &'a mut self,
         scenes: &[Arc<Scene>],
-        policy: &mut dyn BatchPolicy,
         cfg: &RolloutConfig,
-    ) -> std::result::Result<Vec<Episode>, BackendError> {
-        Ok(self.rollout(scenes, policy, cfg)?)
+        controls_sdc: bool,
+    ) -> std::result::Result<BackendSession<'a>, BackendError> {
+        let sim_agents = sim_agents_name(&cfg.sim_agents)?;
+        Ok(boxed(WaymaxSession {
+            backend: self,
+            scenes: scenes.to_vec(),
+            metrics: cfg.metrics,
+            sim_agents,
+            controls_sdc,
+            rollout: None,
+            states: Vec::new(),
+        }))
     }
 
     fn controlled_objects(

@@ -26,7 +26,7 @@ use crate::dynamics::{forward, inverse_unclipped, Action};
 use crate::error::{Result, SimError};
 use crate::geometry::Box2;
 use crate::metrics::{compute_metrics, overlap, roadgraph, MetricSet, SimMetric, StepMetrics};
-use crate::rollout::{rollout, RolloutConfig};
+use crate::rollout::{rollout_sequential, RolloutConfig};
 use crate::spatial::NearestEdgeIndex;
 use crate::state::{Scene, SimState, Trajectory};
 
@@ -301,7 +301,7 @@ fn check_rollout(
         sim_agents: SimAgents::LogReplay,
         metrics: MetricSet::ALL,
     };
-    let ep = rollout(Arc::clone(scene), &mut policy, &cfg)?;
+    let ep = rollout_sequential(Arc::clone(scene), &mut policy, &cfg)?;
     let sdc = scene.sdc_index();
     let traj = &ep.state.sim;
     let pre = format!("rollouts.{name}");
