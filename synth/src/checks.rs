@@ -15,21 +15,32 @@ use womd::Scenario;
 /// Why a scenario was rejected.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Violation {
+    /// Objects `a` and `b` (one of them the SDC or a moving vehicle) overlap.
     Overlap {
+        /// The log step.
         step: usize,
+        /// One object's index.
         a: usize,
+        /// The other's.
         b: usize,
     },
+    /// The SDC or a moving vehicle is off the road.
     Offroad {
+        /// The log step.
         step: usize,
+        /// The object's index.
         object: usize,
     },
+    /// A mundane scenario's SDC expert action lies outside the action box.
     ActionOutOfBox {
+        /// The step the action leaves.
         step: usize,
+        /// (acceleration m/s², curvature 1/m).
         action: (f32, f32),
     },
     /// The SDC is not logged at this step (it drove off the map).
     SdcInvalid {
+        /// The log step.
         step: usize,
     },
 }
@@ -44,6 +55,42 @@ impl Violation {
             Violation::Offroad { .. } => "vehicle_offroad",
             Violation::ActionOutOfBox { .. } => "mundane_action_out_of_box",
             Violation::SdcInvalid { .. } => "sdc_left_map",
+        }
+    }
+
+    /// The step and the objects involved, with their poses, velocities and sizes.
+    pub fn describe(&self, s: &Scenario) -> String {
+        let object = |o: usize, t: usize| {
+            let k = s.objects.idx(o, t);
+            format!(
+                "#{o}{} {:?} ({:.1}, {:.1}) yaw {:.2} v ({:.1}, {:.1}) {:.1}x{:.1}",
+                if o == s.sdc_index { " [SDC]" } else { "" },
+                s.objects.object_type[o],
+                s.objects.x[k],
+                s.objects.y[k],
+                s.objects.yaw[k],
+                s.objects.vel_x[k],
+                s.objects.vel_y[k],
+                s.objects.length[k],
+                s.objects.width[k]
+            )
+        };
+        let sdc = s.sdc_index;
+        match *self {
+            Violation::Overlap { step, a, b } => {
+                format!("step {step}: {} / {}", object(a, step), object(b, step))
+            }
+            Violation::Offroad { step, object: o } => format!("step {step}: {}", object(o, step)),
+            Violation::ActionOutOfBox { step, action } => format!(
+                "step {step}: action (accel {:.2}, curvature {:.3}) {} -> {}",
+                action.0,
+                action.1,
+                object(sdc, step),
+                object(sdc, step + 1)
+            ),
+            Violation::SdcInvalid { step } => {
+                format!("step {step}: {}", object(sdc, step.saturating_sub(1)))
+            }
         }
     }
 }
@@ -89,6 +136,7 @@ pub struct EdgeIndex {
 }
 
 impl EdgeIndex {
+    /// Builds the index of `s`'s map.
     pub fn new(s: &Scenario) -> Self {
         let rg = sim::convert::roadgraph_from_map_features(&s.map_features);
         let index = NearestEdgeIndex::build(&rg);

@@ -10,11 +10,17 @@ use std::path::Path;
 pub enum Event {
     /// Mundane scenario, no injected event.
     None,
+    /// The SDC's leader brakes hard.
     LeadHardBrake,
+    /// A car in the adjacent lane changes in just ahead of the SDC.
     CutIn,
+    /// A slower car merges from the acceleration lane just ahead of the SDC.
     MergeConflict,
+    /// A pedestrian runs across the road ahead of the SDC.
     PedestrianStepOut,
+    /// A cross-street car runs its red light into the SDC's path.
     RedLightRunner,
+    /// A stopped car, hidden by a lead that cuts out late.
     StalledVehicle,
 }
 
@@ -70,12 +76,15 @@ pub enum Family {
 }
 
 impl Family {
+    /// Every family, in config order.
     pub const ALL: [Family; 4] = [
         Family::Straight,
         Family::Curved,
         Family::Merge,
         Family::Intersection,
     ];
+
+    /// The name written in configs and outputs.
     pub fn name(self) -> &'static str {
         match self {
             Family::Straight => "straight",
@@ -90,11 +99,17 @@ impl Family {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EventMix {
+    /// [`Event::LeadHardBrake`].
     pub lead_hard_brake: f64,
+    /// [`Event::CutIn`].
     pub cut_in: f64,
+    /// [`Event::MergeConflict`].
     pub merge_conflict: f64,
+    /// [`Event::PedestrianStepOut`].
     pub pedestrian_step_out: f64,
+    /// [`Event::RedLightRunner`].
     pub red_light_runner: f64,
+    /// [`Event::StalledVehicle`].
     pub stalled_vehicle: f64,
 }
 
@@ -146,9 +161,13 @@ impl EventMix {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FamilyMix {
+    /// [`Family::Straight`].
     pub straight: f64,
+    /// [`Family::Curved`].
     pub curved: f64,
+    /// [`Family::Merge`].
     pub merge: f64,
+    /// [`Family::Intersection`].
     pub intersection: f64,
 }
 
@@ -164,6 +183,7 @@ impl Default for FamilyMix {
 }
 
 impl FamilyMix {
+    /// The weight of `f`.
     pub fn weight(&self, f: Family) -> f64 {
         match f {
             Family::Straight => self.straight,

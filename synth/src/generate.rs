@@ -5,7 +5,7 @@
 use crate::checks::{check, sdc_actions};
 use crate::config::{Event, Family, SynthConfig};
 use crate::error::{Result, SynthError};
-use crate::record::record;
+use crate::record::{record, Recorded};
 use crate::scene::stage;
 use crate::stats::{ActionSample, ActionStats, SynthSummary};
 use rand::{Rng, SeedableRng};
@@ -25,15 +25,20 @@ pub const EVENT_STEP_RANGE: std::ops::RangeInclusive<i64> = 12..=80;
 /// Progress of a running `generate`, passed to the callback after every scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Progress {
+    /// Scenarios finished.
     pub done: usize,
+    /// Scenarios to make.
     pub total: usize,
 }
 
 /// One generated scenario and its labels.
 #[derive(Debug, Clone)]
 pub struct GeneratedScenario {
+    /// The recorded log.
     pub scenario: Scenario,
+    /// Its map family.
     pub family: Family,
+    /// Its event ([`Event::None`] for a mundane scenario).
     pub event: Event,
     /// Log step at which the event fired (None for mundane scenarios).
     pub event_step: Option<i64>,
@@ -105,36 +110,20 @@ pub fn generate_scenario(cfg: &SynthConfig, index: usize) -> Result<GeneratedSce
     let (event, family) = draw_event_and_family(cfg, index)?;
     let mut rejections = Vec::new();
     for attempt in 0..cfg.max_attempts {
-        let mut rng = ChaCha8Rng::seed_from_u64(scenario_seed(cfg.seed, index, attempt as u64));
-        let staged = match stage(family, event, &cfg.sdc, &cfg.background, &mut rng) {
-            Ok(s) => s,
-            Err(reason) => {
-                rejections.push(format!("staging: {reason}"));
-                continue;
+        match try_attempt(cfg, index, family, event, attempt) {
+            Attempt::Rejected(r) => rejections.push(r.label),
+            Attempt::Accepted(rec) => {
+                return Ok(GeneratedScenario {
+                    scenario: rec.scenario,
+                    family,
+                    event,
+                    event_step: rec.event_step,
+                    event_object: rec.event_object,
+                    attempts: attempt + 1,
+                    rejections,
+                })
             }
-        };
-        let rec = record(staged, scenario_id(cfg.seed, index), &mut rng);
-        if event != Event::None
-            && !rec
-                .event_step
-                .is_some_and(|s| EVENT_STEP_RANGE.contains(&s))
-        {
-            rejections.push("event_not_triggered".into());
-            continue;
         }
-        if let Some(v) = check(&rec.scenario, &rec.checked, event == Event::None) {
-            rejections.push(v.label(rec.scenario.sdc_index).into());
-            continue;
-        }
-        return Ok(GeneratedScenario {
-            scenario: rec.scenario,
-            family,
-            event,
-            event_step: rec.event_step,
-            event_object: rec.event_object,
-            attempts: attempt + 1,
-            rejections,
-        });
     }
     Err(SynthError::Exhausted {
         scenario_index: index,
@@ -143,6 +132,75 @@ pub fn generate_scenario(cfg: &SynthConfig, index: usize) -> Result<GeneratedSce
         attempts: cfg.max_attempts,
         last_reason: rejections.last().cloned().unwrap_or_default(),
     })
+}
+
+/// One rejected attempt at a scenario, described for a person.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejection {
+    /// The attempt (0 = the first).
+    pub attempt: usize,
+    /// The reason label counted in the summary.
+    pub label: String,
+    /// What went wrong where: the step and the objects involved (empty when staging
+    /// failed, which the label says in full).
+    pub detail: String,
+}
+
+/// The rejected attempts of scenario `index`, in order, up to the accepted one (or all
+/// `cfg.max_attempts`), each with the objects involved.
+pub fn rejections(cfg: &SynthConfig, index: usize) -> Result<Vec<Rejection>> {
+    let (event, family) = draw_event_and_family(cfg, index)?;
+    let mut out = Vec::new();
+    for attempt in 0..cfg.max_attempts {
+        match try_attempt(cfg, index, family, event, attempt) {
+            Attempt::Rejected(r) => out.push(r),
+            Attempt::Accepted(_) => break,
+        }
+    }
+    Ok(out)
+}
+
+enum Attempt {
+    Accepted(Box<Recorded>),
+    Rejected(Rejection),
+}
+
+fn try_attempt(
+    cfg: &SynthConfig,
+    index: usize,
+    family: Family,
+    event: Event,
+    attempt: usize,
+) -> Attempt {
+    let rejected = |label: String, detail: String| {
+        Attempt::Rejected(Rejection {
+            attempt,
+            label,
+            detail,
+        })
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(scenario_seed(cfg.seed, index, attempt as u64));
+    let staged = match stage(family, event, &cfg.sdc, &cfg.background, &mut rng) {
+        Ok(s) => s,
+        Err(reason) => return rejected(format!("staging: {reason}"), String::new()),
+    };
+    let rec = record(staged, scenario_id(cfg.seed, index), &mut rng);
+    if event != Event::None
+        && !rec
+            .event_step
+            .is_some_and(|s| EVENT_STEP_RANGE.contains(&s))
+    {
+        let detail = format!(
+            "event step {:?}, allowed {EVENT_STEP_RANGE:?}",
+            rec.event_step
+        );
+        return rejected("event_not_triggered".into(), detail);
+    }
+    if let Some(v) = check(&rec.scenario, &rec.checked, event == Event::None) {
+        let label = v.label(rec.scenario.sdc_index).to_string();
+        return rejected(label, v.describe(&rec.scenario));
+    }
+    Attempt::Accepted(Box::new(rec))
 }
 
 /// Shard file name, `synth.tfrecord-00000-of-00004` style.

@@ -19,10 +19,6 @@ impl Pose {
     pub fn dir(&self) -> (f64, f64) {
         (self.h.cos(), self.h.sin())
     }
-    /// Unit left normal.
-    pub fn left(&self) -> (f64, f64) {
-        (-self.h.sin(), self.h.cos())
-    }
     /// The point `along` ahead and `lat` to the left.
     pub fn offset(&self, along: f64, lat: f64) -> (f64, f64) {
         let (c, s) = self.dir();
@@ -179,13 +175,6 @@ impl Path {
             })
             .collect();
         Path::new(Pose::new(e.x, e.y, e.h + PI), prims)
-    }
-
-    /// This path followed by `next` (which should start where this one ends, heading on).
-    pub fn then(&self, next: &Path) -> Path {
-        let mut prims = self.prims.clone();
-        prims.extend_from_slice(&next.prims);
-        Path::new(self.poses[0], prims)
     }
 
     /// Nearest point: (arc length, signed lateral offset, left positive), clamped to the path.

@@ -16,11 +16,14 @@ pub const TOP_SHARE: f64 = 0.01;
 /// A 1-D histogram; bins are [lo, hi) except the last, which is closed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Histogram {
+    /// Bin edges, ascending (one more than the bins).
     pub edges: Vec<f64>,
+    /// Count per bin.
     pub counts: Vec<u64>,
 }
 
 impl Histogram {
+    /// An empty histogram over `edges`.
     pub fn new(edges: Vec<f64>) -> Self {
         let n = edges.len() - 1;
         Self {
@@ -36,6 +39,8 @@ impl Histogram {
         }
         Some((self.edges.partition_point(|e| *e <= v).saturating_sub(1)).min(n - 1))
     }
+
+    /// Counts `v` (values outside the edges are dropped).
     pub fn add(&mut self, v: f64) {
         if let Some(b) = self.bin(v) {
             self.counts[b] += 1;
@@ -89,19 +94,23 @@ pub struct ActionStats {
     pub accel_quantiles: Vec<(f64, f64)>,
     /// (level, value) pairs of the clipped curvature (1/m).
     pub curvature_quantiles: Vec<(f64, f64)>,
+    /// Histogram of the clipped acceleration (m/s²).
     pub accel_histogram: Histogram,
+    /// Histogram of the clipped curvature (1/m).
     pub curvature_histogram: Histogram,
     /// Joint counts, accel-major: `[accel_bin * n_curvature_bins + curvature_bin]`.
     pub joint_counts: Vec<u64>,
-    /// Unclipped actions outside the box, in mundane and in event scenarios.
+    /// Unclipped actions outside the box in mundane scenarios.
     pub out_of_box_mundane: usize,
+    /// Unclipped actions outside the box in event scenarios.
     pub out_of_box_event: usize,
     /// Share of all transitions that belong to event scenarios.
     pub event_transition_share: f64,
     /// Size of the top-`TOP_SHARE` set by extremeness max(|a|/6, |κ|/0.3).
     pub top_count: usize,
-    /// How many of those come from event scenarios, and the share.
+    /// How many of those come from event scenarios.
     pub top_from_events: usize,
+    /// Their share of the top set.
     pub top_event_share: f64,
     /// Extremeness of the smallest transition in the top set.
     pub top_threshold: f64,
@@ -204,9 +213,13 @@ impl ActionStats {
 /// What `generate` wrote and what the corpus holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SynthSummary {
+    /// Scenarios written.
     pub scenarios: usize,
+    /// The corpus seed.
     pub seed: u64,
+    /// The shard files, in order.
     pub shards: Vec<PathBuf>,
+    /// The `events.csv` sidecar.
     pub events_csv: PathBuf,
     /// Scenarios per map family.
     pub families: BTreeMap<String, usize>,
@@ -216,6 +229,7 @@ pub struct SynthSummary {
     pub attempts: usize,
     /// Rejected attempts by reason.
     pub rejections: BTreeMap<String, usize>,
+    /// Statistics of the SDC's expert actions.
     pub actions: ActionStats,
 }
 

@@ -414,21 +414,6 @@ impl World {
         out
     }
 
-    /// The accelerations each constraint allows agent `i` right now (for diagnostics).
-    pub fn explain(&self, i: usize) -> Vec<(&'static str, f64)> {
-        let me = &self.agents[i];
-        let t = self.time_s();
-        let lookahead = (me.v * 4.0 + 25.0).max(50.0);
-        let leader = self.leader(i, &me.route, me.s, &me.lat, lookahead, None);
-        let mut out = vec![("leader", me.idm.accel(me.v, leader.map(|(g, v, _)| (g, v))))];
-        let opt = |l: Option<Limit>| l.map_or(f64::INFINITY, |l| l.accel);
-        out.push(("signal", opt(self.signal_limit(me, t).0)));
-        out.push(("curve", self.curve_limit(me).accel));
-        out.push(("merge_end", opt(self.merge_end_limit(me))));
-        out.push(("hazard", opt(self.hazard_limit(i, me))));
-        out
-    }
-
     /// Gap from the SDC's front bumper to agent `i`'s rear, along the SDC's route.
     fn gap_ahead_of_sdc(&self, i: usize) -> Option<f64> {
         let sdc = &self.agents[self.sdc];

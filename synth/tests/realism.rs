@@ -123,7 +123,7 @@ fn parked_cars_stand_apart_and_off_the_roads() {
     let mut parked = 0;
     for i in 0..cfg.scenarios {
         let s = synth::generate_scenario(&cfg, i).unwrap().scenario;
-        let edges = synth::checks::EdgeIndex::new(&s);
+        let edges = synth::EdgeIndex::new(&s);
         let boxes = parked_boxes(&s);
         parked += boxes.len();
         for (a, (b1, z)) in boxes.iter().enumerate() {

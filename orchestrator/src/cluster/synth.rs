@@ -12,7 +12,7 @@ pub fn part(ctx: &Context, part: Partition) -> anyhow::Result<()> {
     let (_, dir) = synth_dir(&ctx.work, &ctx.cfg.synth)?;
     let parts = ctx.parts_dir(&dir);
     let pb = progress::bar("synth", 0);
-    let n = synth::parts::generate_part(&ctx.cfg.synth, part, &parts, |p| {
+    let n = synth::generate_part(&ctx.cfg.synth, part, &parts, |p| {
         pb.set_length(p.total as u64);
         pb.set_position(p.done as u64);
     })
@@ -30,7 +30,7 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
         return Ok(());
     }
     let parts = ctx.parts_dir(&dir);
-    let summary = synth::parts::merge_parts(cfg, &parts, count, &dir)
+    let summary = synth::merge_parts(cfg, &parts, count, &dir)
         .with_context(|| format!("merging the synth parts in {}", parts.display()))?;
     write_corpus_report(&summary, &dir)?;
     println!("{}", synth::report(&summary));

@@ -7,6 +7,8 @@
 mod corridor;
 mod intersection;
 mod merge;
+#[cfg(test)]
+mod tests;
 
 pub use corridor::{build_curved, build_straight};
 pub use intersection::build_intersection;
@@ -215,11 +217,6 @@ impl RoadMap {
         id
     }
 
-    /// Lane index by feature id.
-    pub fn lane_index(&self, id: i64) -> Option<usize> {
-        self.lanes.iter().position(|l| l.id == id)
-    }
-
     /// WOMD map features: road lanes, road lines, road edges and crosswalks.
     pub fn to_features(&self) -> Vec<MapFeature> {
         let samples: Vec<Vec<[f64; 3]>> = self
@@ -338,10 +335,4 @@ pub fn sample_range(path: &Path, s0: f64, s1: f64) -> Vec<[f64; 3]> {
             [p.x, p.y, 0.0]
         })
         .collect()
-}
-
-/// A pose moved by (along, lat) in its own frame, keeping the heading.
-pub fn shifted(p: Pose, along: f64, lat: f64) -> Pose {
-    let (x, y) = p.offset(along, lat);
-    Pose::new(x, y, p.h)
 }

@@ -9,9 +9,13 @@ use std::fmt::Write as _;
 /// One table row: a statistic in both corpora.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
+    /// The statistic's name.
     pub statistic: String,
+    /// Its unit.
     pub unit: &'static str,
+    /// Its value on the synthetic corpus.
     pub synthetic: Option<f64>,
+    /// Its value on the real scenes.
     pub real: Option<f64>,
 }
 
@@ -77,12 +81,15 @@ pub fn csv(rows: &[Row]) -> String {
 pub struct SideBySide {
     /// File stem of the figure.
     pub name: &'static str,
+    /// The figure's title.
     pub title: &'static str,
+    /// The x axis label.
     pub x_label: &'static str,
     /// Bin edges; values outside fall into the first or last bin.
     pub edges: Vec<f64>,
     /// Share of each corpus's values per bin (each sums to 1, or is all zero when empty).
     pub synthetic: Vec<f64>,
+    /// The same for the real scenes.
     pub real: Vec<f64>,
 }
 

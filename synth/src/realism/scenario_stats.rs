@@ -27,6 +27,7 @@ const DT_S: f64 = 0.1;
 /// What the realism report measures in one scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioStats {
+    /// The scenario id.
     pub id: String,
     /// SDC speed |v| at every valid step (m/s).
     pub sdc_speeds: Vec<f64>,
@@ -34,6 +35,7 @@ pub struct ScenarioStats {
     pub progression_m: Option<f64>,
     /// The SDC's expert actions (bicycle-model inverse, unclipped) over valid transitions.
     pub accels: Vec<f64>,
+    /// Their curvatures (1/m).
     pub curvatures: Vec<f64>,
     /// Durations of the SDC's stops (runs of valid steps below [`STATIONARY_SPEED_MPS`]
     /// lasting at least [`MIN_STOP_S`]), in s; runs at the log's ends are cut there.
@@ -47,14 +49,16 @@ pub struct ScenarioStats {
     pub objects_by_distance: [usize; 5],
     /// Pedestrians within [`NEAR_PEDESTRIAN_M`] of the SDC at the current step.
     pub pedestrians_near: usize,
-    /// A controlled signal on the SDC's route, and a red phase on one.
+    /// A controlled signal on the SDC's route.
     pub signal_on_route: bool,
+    /// A red phase on one of them.
     pub red_on_route: bool,
     /// Lane changes of the SDC (None without lane connectivity: tf.Example input).
     pub lane_changes: Option<usize>,
-    /// Smallest distance of the SDC's centre to a solid road line / a road edge over its
-    /// valid steps (m); None when the map has none.
+    /// Smallest distance of the SDC's centre to a solid road line over its valid steps
+    /// (m); None when the map has none.
     pub min_solid_line_m: Option<f64>,
+    /// The same to a road edge.
     pub min_road_edge_m: Option<f64>,
 }
 

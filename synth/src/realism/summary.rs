@@ -8,8 +8,11 @@ use serde::{Deserialize, Serialize};
 /// One statistic of a corpus; `value` is None when the corpus has nothing to measure it on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Statistic {
+    /// The statistic's name.
     pub name: String,
+    /// Its unit.
     pub unit: &'static str,
+    /// Its value.
     pub value: Option<f64>,
 }
 
