@@ -151,6 +151,141 @@ impl Log {
     }
 }
 
+/// The log's channels, one per topic.
+struct Channels {
+    map: u16,
+    sdc: u16,
+    objects: u16,
+    lights: u16,
+    flags: u16,
+    scene: u16,
+    episode: u16,
+}
+
+impl Log {
+    /// Registers every topic with its JSON schema.
+    fn channels(&mut self) -> Result<Channels> {
+        let n = num_schema();
+        let b = json!({"type": "boolean"});
+        let i = json!({"type": "integer"});
+        let map = self.channel(
+            "/map",
+            "eval.Map",
+            &schema("eval.Map", json!({"scenario_id": {"type": "string"}, "polylines": {"type": "array", "items": {"type": "object", "properties": {
+                "id": i, "kind": i, "points": {"type": "array", "items": {"type": "array", "items": n}}}}}})),
+        )?;
+        let sdc = self.channel(
+            "/sdc",
+            "eval.SdcState",
+            &schema(
+                "eval.SdcState",
+                json!({"timestep": i, "x": n, "y": n, "yaw": n, "speed": n, "length": n, "width": n,
+                "valid": b, "log_x": n, "log_y": n, "log_valid": b}),
+            ),
+        )?;
+        let objects = self.channel(
+            "/objects",
+            "eval.Objects",
+            &schema("eval.Objects", json!({"timestep": i, "objects": {"type": "array", "items": {"type": "object", "properties": {
+                "index": i, "id": i, "object_type": i, "x": n, "y": n, "yaw": n, "speed": n, "length": n, "width": n}}}})),
+        )?;
+        let lights = self.channel(
+            "/traffic_lights",
+            "eval.TrafficLights",
+            &schema("eval.TrafficLights", json!({"timestep": i, "lights": {"type": "array", "items": {"type": "object", "properties": {
+                "lane_id": i, "state": i, "red": b, "x": n, "y": n}}}})),
+        )?;
+        let flags = self.channel(
+            "/flags",
+            "eval.StepFlags",
+            &schema(
+                "eval.StepFlags",
+                json!({"timestep": i, "waymax_collision": b, "waymax_offroad": b, "waymax_red_light": b,
+                "study_collision": b, "study_offroad": b, "study_red_light": b}),
+            ),
+        )?;
+        let scene = self.channel("/scene", "foxglove.SceneUpdate", &scene_update_schema())?;
+        let episode = self.channel(
+            "/episode",
+            "eval.Episode",
+            &schema(
+                "eval.Episode",
+                json!({"scenario_id": {"type": "string"}, "agent": {"type": "string"}, "seed": i,
+                "failure": {"type": ["string", "null"]}, "failure_step": {"type": ["integer", "null"]},
+                "waymax": {"type": "object"}, "study": {"type": "object"}}),
+            ),
+        )?;
+        Ok(Channels {
+            map,
+            sdc,
+            objects,
+            lights,
+            flags,
+            scene,
+            episode,
+        })
+    }
+}
+
+/// Writes step `t`: the SDC, the other objects (also as scene cubes), the traffic lights
+/// and the metric flags.
+fn write_step(log: &mut Log, ch: &Channels, r: &Rollout, t: usize) -> Result<()> {
+    let (scene, traj) = (&r.scene, &r.sim);
+    let sdc = scene.sdc_index();
+    let tl = &scene.traffic_lights;
+    let s = traj.kinematic(sdc, t);
+    let l = scene.log.kinematic(sdc, t);
+    let k = traj.idx(sdc, t);
+    log.write(
+        ch.sdc,
+        t,
+        &json!({"timestep": t, "x": s.x, "y": s.y, "yaw": s.yaw, "speed": s.speed(), "length": traj.length[k],
+                "width": traj.width[k], "valid": s.valid, "log_x": l.x, "log_y": l.y, "log_valid": l.valid}),
+    )?;
+    let mut objects = Vec::new();
+    let mut cubes = Vec::new();
+    for o in (0..traj.num_objects).filter(|&o| traj.valid[traj.idx(o, t)]) {
+        let j = traj.idx(o, t);
+        let st = traj.kinematic(o, t);
+        if o != sdc {
+            objects.push(json!({"index": o, "id": scene.metadata.id[o], "object_type": scene.metadata.object_type[o],
+                "x": st.x, "y": st.y, "yaw": st.yaw, "speed": st.speed(), "length": traj.length[j], "width": traj.width[j]}));
+        }
+        let colour = if o == sdc {
+            json!({"r": 0.85, "g": 0.1, "b": 0.1, "a": 1.0})
+        } else {
+            json!({"r": 0.1, "g": 0.4, "b": 0.85, "a": 0.8})
+        };
+        cubes.push(json!({"pose": pose_json(st.x as f64, st.y as f64, traj.height[j].max(0.0) as f64 / 2.0, st.yaw as f64),
+            "size": {"x": traj.length[j], "y": traj.width[j], "z": traj.height[j].max(0.1)}, "color": colour}));
+    }
+    log.write(ch.objects, t, &json!({"timestep": t, "objects": objects}))?;
+    log.write(
+        ch.scene,
+        t,
+        &json!({"deletions": [], "entities": [entity(t, "objects", cubes, Vec::new(), 1)]}),
+    )?;
+    let lights: Vec<Value> = (0..tl.num_lights)
+        .map(|l| tl.idx(l, t))
+        .filter(|&i| t < tl.num_steps && tl.valid[i])
+        .map(|i| {
+            json!({"lane_id": tl.lane_id[i], "state": tl.state[i],
+                   "red": womd::SignalState::from_i32(tl.state[i]).is_red(), "x": tl.stop_x[i], "y": tl.stop_y[i]})
+        })
+        .collect();
+    log.write(ch.lights, t, &json!({"timestep": t, "lights": lights}))?;
+    let (w, st) = (&r.waymax.steps, &r.study.steps);
+    let at = |v: &Vec<bool>| v.get(t).copied().unwrap_or(false);
+    log.write(
+        ch.flags,
+        t,
+        &json!({"timestep": t, "waymax_collision": at(&w.collision), "waymax_offroad": at(&w.offroad),
+                "waymax_red_light": at(&w.red_light), "study_collision": at(&st.collision),
+                "study_offroad": at(&st.offroad), "study_red_light": at(&st.red_light)}),
+    )?;
+    Ok(())
+}
+
 /// Writes the MCAP log of one kept rollout.
 pub fn write_rollout_mcap(path: &Path, r: &Rollout) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -170,60 +305,8 @@ pub fn write_rollout_mcap(path: &Path, r: &Rollout) -> Result<()> {
         seq: 0,
         path: path.to_path_buf(),
     };
-    let n = num_schema();
-    let b = json!({"type": "boolean"});
-    let i = json!({"type": "integer"});
-    let map_ch = log.channel(
-        "/map",
-        "eval.Map",
-        &schema("eval.Map", json!({"scenario_id": {"type": "string"}, "polylines": {"type": "array", "items": {"type": "object", "properties": {
-            "id": i, "kind": i, "points": {"type": "array", "items": {"type": "array", "items": n}}}}}})),
-    )?;
-    let sdc_ch = log.channel(
-        "/sdc",
-        "eval.SdcState",
-        &schema(
-            "eval.SdcState",
-            json!({"timestep": i, "x": n, "y": n, "yaw": n, "speed": n, "length": n, "width": n,
-            "valid": b, "log_x": n, "log_y": n, "log_valid": b}),
-        ),
-    )?;
-    let obj_ch = log.channel(
-        "/objects",
-        "eval.Objects",
-        &schema("eval.Objects", json!({"timestep": i, "objects": {"type": "array", "items": {"type": "object", "properties": {
-            "index": i, "id": i, "object_type": i, "x": n, "y": n, "yaw": n, "speed": n, "length": n, "width": n}}}})),
-    )?;
-    let tl_ch = log.channel(
-        "/traffic_lights",
-        "eval.TrafficLights",
-        &schema("eval.TrafficLights", json!({"timestep": i, "lights": {"type": "array", "items": {"type": "object", "properties": {
-            "lane_id": i, "state": i, "red": b, "x": n, "y": n}}}})),
-    )?;
-    let flags_ch = log.channel(
-        "/flags",
-        "eval.StepFlags",
-        &schema(
-            "eval.StepFlags",
-            json!({"timestep": i, "waymax_collision": b, "waymax_offroad": b, "waymax_red_light": b,
-            "study_collision": b, "study_offroad": b, "study_red_light": b}),
-        ),
-    )?;
-    let scene_ch = log.channel("/scene", "foxglove.SceneUpdate", &scene_update_schema())?;
-    let ep_ch = log.channel(
-        "/episode",
-        "eval.Episode",
-        &schema(
-            "eval.Episode",
-            json!({"scenario_id": {"type": "string"}, "agent": {"type": "string"}, "seed": i,
-            "failure": {"type": ["string", "null"]}, "failure_step": {"type": ["integer", "null"]},
-            "waymax": {"type": "object"}, "study": {"type": "object"}}),
-        ),
-    )?;
-
-    let scene = &r.scene;
+    let ch = log.channels()?;
     let traj = &r.sim;
-    let sdc = scene.sdc_index();
     let polylines: Vec<Value> = r
         .map
         .polylines
@@ -231,7 +314,7 @@ pub fn write_rollout_mcap(path: &Path, r: &Rollout) -> Result<()> {
         .map(|p| json!({"id": p.id, "kind": p.kind, "points": p.points}))
         .collect();
     log.write(
-        map_ch,
+        ch.map,
         0,
         &json!({"scenario_id": r.scenario_id, "polylines": polylines}),
     )?;
@@ -248,67 +331,17 @@ pub fn write_rollout_mcap(path: &Path, r: &Rollout) -> Result<()> {
         .collect();
     // Lifetime 0: the map entity persists for the whole replay.
     log.write(
-        scene_ch,
+        ch.scene,
         0,
         &json!({"deletions": [], "entities": [entity(0, "map", Vec::new(), map_lines, 0)]}),
     )?;
 
-    let tl = &scene.traffic_lights;
     for t in 0..traj.num_steps {
-        let s = traj.kinematic(sdc, t);
-        let l = scene.log.kinematic(sdc, t);
-        let k = traj.idx(sdc, t);
-        log.write(
-            sdc_ch,
-            t,
-            &json!({"timestep": t, "x": s.x, "y": s.y, "yaw": s.yaw, "speed": s.speed(), "length": traj.length[k],
-                    "width": traj.width[k], "valid": s.valid, "log_x": l.x, "log_y": l.y, "log_valid": l.valid}),
-        )?;
-        let mut objects = Vec::new();
-        let mut cubes = Vec::new();
-        for o in (0..traj.num_objects).filter(|&o| traj.valid[traj.idx(o, t)]) {
-            let j = traj.idx(o, t);
-            let st = traj.kinematic(o, t);
-            if o != sdc {
-                objects.push(json!({"index": o, "id": scene.metadata.id[o], "object_type": scene.metadata.object_type[o],
-                    "x": st.x, "y": st.y, "yaw": st.yaw, "speed": st.speed(), "length": traj.length[j], "width": traj.width[j]}));
-            }
-            let colour = if o == sdc {
-                json!({"r": 0.85, "g": 0.1, "b": 0.1, "a": 1.0})
-            } else {
-                json!({"r": 0.1, "g": 0.4, "b": 0.85, "a": 0.8})
-            };
-            cubes.push(json!({"pose": pose_json(st.x as f64, st.y as f64, traj.height[j].max(0.0) as f64 / 2.0, st.yaw as f64),
-                "size": {"x": traj.length[j], "y": traj.width[j], "z": traj.height[j].max(0.1)}, "color": colour}));
-        }
-        log.write(obj_ch, t, &json!({"timestep": t, "objects": objects}))?;
-        log.write(
-            scene_ch,
-            t,
-            &json!({"deletions": [], "entities": [entity(t, "objects", cubes, Vec::new(), 1)]}),
-        )?;
-        let lights: Vec<Value> = (0..tl.num_lights)
-            .map(|l| tl.idx(l, t))
-            .filter(|&i| t < tl.num_steps && tl.valid[i])
-            .map(|i| {
-                json!({"lane_id": tl.lane_id[i], "state": tl.state[i],
-                       "red": womd::SignalState::from_i32(tl.state[i]).is_red(), "x": tl.stop_x[i], "y": tl.stop_y[i]})
-            })
-            .collect();
-        log.write(tl_ch, t, &json!({"timestep": t, "lights": lights}))?;
-        let (w, st) = (&r.waymax.steps, &r.study.steps);
-        let at = |v: &Vec<bool>| v.get(t).copied().unwrap_or(false);
-        log.write(
-            flags_ch,
-            t,
-            &json!({"timestep": t, "waymax_collision": at(&w.collision), "waymax_offroad": at(&w.offroad),
-                    "waymax_red_light": at(&w.red_light), "study_collision": at(&st.collision),
-                    "study_offroad": at(&st.offroad), "study_red_light": at(&st.red_light)}),
-        )?;
+        write_step(&mut log, &ch, r, t)?;
     }
     let end = traj.num_steps.saturating_sub(1);
     log.write(
-        ep_ch,
+        ch.episode,
         end,
         &json!({"scenario_id": r.scenario_id, "agent": r.agent, "seed": r.seed,
                 "failure": r.failure.as_ref().map(|f| f.reason.clone()),

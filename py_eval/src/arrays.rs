@@ -96,9 +96,9 @@ fn to_i32(scene: &Scene, field: &str, v: i64) -> Result<i32> {
     })
 }
 
-/// Builds the arrays of `scenes`, which must share N, T, P and L (the converter pads
-/// every scene to the same sizes).
-pub fn state_arrays(scenes: &[Arc<Scene>]) -> Result<StateArrays> {
+/// The padded sizes (N, T, P, L) every scene of the batch shares, or an error naming the
+/// first scene that differs from the first one.
+fn batch_sizes(scenes: &[Arc<Scene>]) -> Result<(usize, usize, usize, usize)> {
     let first = scenes.first().ok_or_else(|| PyEvalError::Array {
         scenario_id: String::new(),
         field: "batch".into(),
@@ -128,6 +128,13 @@ pub fn state_arrays(scenes: &[Arc<Scene>]) -> Result<StateArrays> {
             }
         }
     }
+    Ok((n, t, p, l))
+}
+
+/// Builds the arrays of `scenes`, which must share N, T, P and L (the converter pads
+/// every scene to the same sizes).
+pub fn state_arrays(scenes: &[Arc<Scene>]) -> Result<StateArrays> {
+    let (n, t, p, l) = batch_sizes(scenes)?;
     let b = scenes.len();
     let mut fields = Vec::new();
     let obj_steps = vec![b, n, t];

@@ -72,6 +72,93 @@ fn run_world(world: &mut World) -> Vec<Vec<Option<State>>> {
     log
 }
 
+/// Tracks to predict (the event agent first, then the nearest movers valid now and at the
+/// end, then the SDC) and the objects of interest: the SDC and the object it interacts
+/// with (the event agent, else the first mover that comes within 10 m of it).
+fn tracks_and_interest(
+    obj: &Objects,
+    sdc_index: usize,
+    event_object: Option<usize>,
+) -> (Vec<RequiredPrediction>, Vec<i64>) {
+    let (a_n, t_n) = (obj.num_objects, obj.num_steps);
+    let valid = |o: usize, t: usize| obj.valid[o * t_n + t];
+    let dist_now = |o: usize| {
+        let (k, s) = (o * t_n + CURRENT_INDEX, sdc_index * t_n + CURRENT_INDEX);
+        (obj.x[k] - obj.x[s]).hypot(obj.y[k] - obj.y[s])
+    };
+    let mut candidates: Vec<usize> = (0..a_n)
+        .filter(|&o| o != sdc_index && valid(o, CURRENT_INDEX) && valid(o, t_n - 1))
+        .filter(|&o| {
+            let (k0, k1) = (o * t_n + CURRENT_INDEX, o * t_n + t_n - 1);
+            (obj.x[k1] - obj.x[k0]).hypot(obj.y[k1] - obj.y[k0]) > 2.0
+        })
+        .collect();
+    candidates.sort_by(|&a, &b| dist_now(a).total_cmp(&dist_now(b)).then(a.cmp(&b)));
+    let mut ttp: Vec<RequiredPrediction> = Vec::new();
+    if let Some(e) = event_object.filter(|&e| valid(e, CURRENT_INDEX)) {
+        ttp.push(RequiredPrediction {
+            track_index: e,
+            difficulty: 2,
+        });
+    }
+    for &o in &candidates {
+        if ttp.len() >= 4 {
+            break;
+        }
+        if !ttp.iter().any(|r| r.track_index == o) {
+            ttp.push(RequiredPrediction {
+                track_index: o,
+                difficulty: 1,
+            });
+        }
+    }
+    ttp.push(RequiredPrediction {
+        track_index: sdc_index,
+        difficulty: 1,
+    });
+    let mut ooi = Vec::new();
+    let partner = event_object.or_else(|| {
+        candidates.iter().copied().find(|&o| {
+            (0..t_n).any(|t| {
+                let (k, s) = (o * t_n + t, sdc_index * t_n + t);
+                obj.valid[k] && (obj.x[k] - obj.x[s]).hypot(obj.y[k] - obj.y[s]) < 10.0
+            })
+        })
+    });
+    if let Some(p) = partner {
+        ooi = vec![obj.id[sdc_index], obj.id[p]];
+    }
+    (ttp, ooi)
+}
+
+/// The signals: one per connector lane, matched by lane id, every step valid.
+fn signals(world: &World) -> Signals {
+    let t_n = NUM_STEPS;
+    let mut signals = Signals {
+        num_steps: t_n,
+        ..Default::default()
+    };
+    if let Some(plan) = world.map.signals.as_ref() {
+        let heads: Vec<_> = world
+            .map
+            .lanes
+            .iter()
+            .filter_map(|l| l.signal.map(|s| (l, s)))
+            .collect();
+        for (lane, head) in heads {
+            signals.lane_ids.push(lane.id);
+            let p = lane.path.start();
+            for t in 0..t_n {
+                let light = plan.light(head.approach, t as f64 * 0.1);
+                signals.state.push(light.womd_state(head.left_turn));
+                signals.stop_point.push([p.x, p.y, 0.0]);
+                signals.valid.push(true);
+            }
+        }
+    }
+    signals
+}
+
 /// Runs the staged world and builds the scenario.
 pub fn record(mut staged: Staged, scenario_id: String, rng: &mut ChaCha8Rng) -> Recorded {
     let log = run_world(&mut staged.world);
@@ -132,80 +219,8 @@ pub fn record(mut staged: Staged, scenario_id: String, rng: &mut ChaCha8Rng) -> 
         .map(|&i| world.agents[i].is_checked())
         .collect();
 
-    // Tracks to predict: the event agent first, then the nearest movers valid now and at the end.
-    let valid = |o: usize, t: usize| obj.valid[o * t_n + t];
-    let dist_now = |o: usize| {
-        let (k, s) = (o * t_n + CURRENT_INDEX, sdc_index * t_n + CURRENT_INDEX);
-        (obj.x[k] - obj.x[s]).hypot(obj.y[k] - obj.y[s])
-    };
-    let mut candidates: Vec<usize> = (0..a_n)
-        .filter(|&o| o != sdc_index && valid(o, CURRENT_INDEX) && valid(o, t_n - 1))
-        .filter(|&o| {
-            let (k0, k1) = (o * t_n + CURRENT_INDEX, o * t_n + t_n - 1);
-            (obj.x[k1] - obj.x[k0]).hypot(obj.y[k1] - obj.y[k0]) > 2.0
-        })
-        .collect();
-    candidates.sort_by(|&a, &b| dist_now(a).total_cmp(&dist_now(b)).then(a.cmp(&b)));
-    let mut ttp: Vec<RequiredPrediction> = Vec::new();
-    if let Some(e) = event_object.filter(|&e| valid(e, CURRENT_INDEX)) {
-        ttp.push(RequiredPrediction {
-            track_index: e,
-            difficulty: 2,
-        });
-    }
-    for &o in &candidates {
-        if ttp.len() >= 4 {
-            break;
-        }
-        if !ttp.iter().any(|r| r.track_index == o) {
-            ttp.push(RequiredPrediction {
-                track_index: o,
-                difficulty: 1,
-            });
-        }
-    }
-    ttp.push(RequiredPrediction {
-        track_index: sdc_index,
-        difficulty: 1,
-    });
-    // Objects of interest: the SDC and the object it interacts with (the event agent, else
-    // the first mover that comes within 10 m of it).
-    let mut ooi = Vec::new();
-    let partner = event_object.or_else(|| {
-        candidates.iter().copied().find(|&o| {
-            (0..t_n).any(|t| {
-                let (k, s) = (o * t_n + t, sdc_index * t_n + t);
-                obj.valid[k] && (obj.x[k] - obj.x[s]).hypot(obj.y[k] - obj.y[s]) < 10.0
-            })
-        })
-    });
-    if let Some(p) = partner {
-        ooi = vec![obj.id[sdc_index], obj.id[p]];
-    }
-
-    // Signals: one per connector lane, matched by lane id, every step valid.
-    let mut signals = Signals {
-        num_steps: t_n,
-        ..Default::default()
-    };
-    if let Some(plan) = world.map.signals.as_ref() {
-        let heads: Vec<_> = world
-            .map
-            .lanes
-            .iter()
-            .filter_map(|l| l.signal.map(|s| (l, s)))
-            .collect();
-        for (lane, head) in heads {
-            signals.lane_ids.push(lane.id);
-            let p = lane.path.start();
-            for t in 0..t_n {
-                let light = plan.light(head.approach, t as f64 * 0.1);
-                signals.state.push(light.womd_state(head.left_turn));
-                signals.stop_point.push([p.x, p.y, 0.0]);
-                signals.valid.push(true);
-            }
-        }
-    }
+    let (ttp, ooi) = tracks_and_interest(&obj, sdc_index, event_object);
+    let signals = signals(world);
     let scenario = Scenario {
         id: scenario_id,
         payload: Payload::Scenario,

@@ -1,13 +1,26 @@
 //! Staging one scenario: draw the map, place the SDC, stage the event (if any), fill in
 //! background traffic, parked cars, cyclists and pedestrians, and set up spawners.
 
-use crate::agents::{Agent, AgentKind, Idm, Lateral, Route, Script};
+use crate::agents::{Agent, AgentKind, Idm, Lateral, Route};
 use crate::config::{Background, Event, Family, SdcMix};
-use crate::geom::{Path, Pose};
+use crate::geom::Pose;
 use crate::map::{self, LaneKind, RoadMap};
 use crate::world::{extend_route, Spawner, World};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+mod events;
+
+/// The SDC's agent index.
+const SDC: usize = 0;
+
+/// The scene being staged: the map (an event may add a crossing), the agents placed so
+/// far (the SDC first) and the stretches of lane kept clear of background traffic.
+struct Draft {
+    map: RoadMap,
+    agents: Vec<Agent>,
+    reserved: Reserved,
+}
 
 /// Log steps simulated before step 0 so queues and gaps settle.
 pub const WARMUP_STEPS: i64 = 20;
@@ -217,495 +230,34 @@ pub fn stage(
     background: &Background,
     rng: &mut ChaCha8Rng,
 ) -> Result<Staged, Reject> {
-    let mut map = build_map(family, rng);
-    let mut agents: Vec<Agent> = Vec::new();
-    let mut reserved = Reserved::default();
+    let map = build_map(family, rng);
+    let mut d = Draft {
+        map,
+        agents: Vec::new(),
+        reserved: Reserved::default(),
+    };
     let gap_mean = rng.gen_range(8.0..60.0);
     let mode = if event == Event::None {
         let urban = family == Family::Intersection
-            || (family != Family::Merge && map.corridors.first().is_some_and(|c| c.urban));
+            || (family != Family::Merge && d.map.corridors.first().is_some_and(|c| c.urban));
         SdcMode::draw(sdc_mix, urban, rng)
     } else {
         SdcMode::Cruise
     };
     let speed_factor = mode.speed_factor();
-
-    // --- The SDC.
-    let needs_neighbour = matches!(event, Event::CutIn | Event::StalledVehicle);
-    let road_lanes: Vec<usize> = (0..map.lanes.len())
-        .filter(|&l| is_road(&map, l) && !map.lanes[l].interpolating)
+    let road_lanes: Vec<usize> = (0..d.map.lanes.len())
+        .filter(|&l| is_road(&d.map, l) && !d.map.lanes[l].interpolating)
         .collect();
-    let sdc_lane_choices: Vec<usize> = match family {
-        Family::Straight | Family::Curved => {
-            let c = &map.corridors[0];
-            c.forward_lanes
-                .iter()
-                .chain(&c.backward_lanes)
-                .copied()
-                .collect()
-        }
-        Family::Merge => road_lanes
-            .iter()
-            .copied()
-            .filter(|&l| {
-                map.lanes[l].mandatory_merge_before.is_none()
-                    && map.lanes[l].predecessors.is_empty()
-                    && map.lanes[l].path.length() > 150.0
-                    && map.lanes[l].path.start().h == map.lanes[road_lanes[0]].path.start().h
-            })
-            .collect(),
-        Family::Intersection => map
-            .corridors
-            .iter()
-            .flat_map(|c| c.backward_lanes.clone())
-            .collect(),
-    };
-    let mut choices: Vec<usize> = sdc_lane_choices
-        .iter()
-        .copied()
-        .filter(|&l| {
-            !needs_neighbour || !map.lanes[l].left.is_empty() || !map.lanes[l].right.is_empty()
-        })
-        .collect();
-    if event == Event::MergeConflict {
-        choices.retain(|&l| is_right_a(&map, l));
-    }
-    if choices.is_empty() {
-        return Err(format!(
-            "no SDC lane for {} on this {} map",
-            event.name(),
-            family.name()
-        ));
-    }
-    let sdc_lane = choices[rng.gen_range(0..choices.len())];
-    let limit = map.lanes[sdc_lane].speed_limit();
-    let lane_len = map.lanes[sdc_lane].path.length();
-    let (sdc_route, sdc_s) = if family == Family::Intersection {
-        let d_stop = match event {
-            Event::RedLightRunner => rng.gen_range(40.0..70.0),
-            Event::PedestrianStepOut => rng.gen_range(70.0..115.0),
-            Event::LeadHardBrake => rng.gen_range(40.0..95.0),
-            _ => rng.gen_range(5.0..95.0),
-        };
-        let mut moves = vec![0];
-        if connector(&map, sdc_lane, 1).is_some() && event != Event::PedestrianStepOut {
-            moves.push(1);
-        }
-        if connector(&map, sdc_lane, -1).is_some() && event != Event::RedLightRunner {
-            moves.push(-1);
-        }
-        let m = moves[rng.gen_range(0..moves.len())];
-        let route = route_through(&map, sdc_lane, m).ok_or("no connector for the SDC")?;
-        (route, lane_len - d_stop - 2.4)
-    } else if event == Event::MergeConflict {
-        // The merger will start 10–60 m into the acceleration lane, about 25–45 m ahead.
-        let accel = map
-            .lanes
-            .iter()
-            .position(|l| l.mandatory_merge_before.is_some())
-            .ok_or("merge map without an acceleration lane")?;
-        let a0 = map.lanes[accel].path.start();
-        let (s_a0, _) = map.lanes[sdc_lane].path.project(a0.x, a0.y);
-        let s = s_a0 + rng.gen_range(10.0..60.0) - rng.gen_range(25.0..45.0);
-        if s < 20.0 {
-            return Err("SDC would start before the map".into());
-        }
-        (extend_route(&map, sdc_lane, rng), s)
-    } else {
-        (
-            extend_route(&map, sdc_lane, rng),
-            rng.gen_range(60.0..100.0),
-        )
-    };
-    // Mundane intersections: a share start with the SDC's approach turning green.
-    if family == Family::Intersection
-        && event == Event::None
-        && rng.gen_bool(sdc_mix.intersection_green)
-    {
-        if let (Some(plan), Some(head)) =
-            (map.signals.as_mut(), map.lanes[sdc_route.lanes[1]].signal)
-        {
-            let start = rng.gen_range(-12.0..2.0);
-            plan.offset_s = plan.offset_for_green_start(head.approach, start);
-        }
-    }
-    let mut sdc_v = match mode {
-        SdcMode::Parked | SdcMode::Waiting { .. } => 0.0,
-        _ => limit * speed_factor * rng.gen_range(0.75..0.95),
-    };
-    if let (Some(plan), Some(head)) = (
-        map.signals.as_ref(),
-        sdc_route.lanes.get(1).and_then(|&c| map.lanes[c].signal),
-    ) {
-        let t0 = -(WARMUP_STEPS as f64) * 0.1;
-        if event == Event::None && plan.light(head.approach, t0) != crate::signals::Light::Green {
-            let d = sdc_route.cum[1] - sdc_s - 2.4;
-            sdc_v = sdc_v.min((2.0 * 1.2 * (d - 4.0).max(0.0)).sqrt());
-        }
-    }
-    let sdc = 0usize;
-    let mut driver = sdc_agent(rng, sdc_route.clone(), sdc_s, sdc_v, limit * speed_factor);
-    driver.hold_until_s = mode.hold_until_s();
-    agents.push(driver);
-    reserved.add_route(
-        &sdc_route,
-        sdc_s - 12.0 - 0.8 * sdc_v,
-        sdc_s + 8.0 + 1.3 * sdc_v,
-    );
-
-    // Intersection signal timing: green for the SDC in events that need it moving.
-    if let Some(plan) = map.signals.as_mut() {
-        let approach = map.lanes[sdc_route.lanes[1]]
-            .signal
-            .map(|s| s.approach)
-            .unwrap_or(0);
-        if event != Event::None {
-            if let Some(p) = plan
-                .phases
-                .iter_mut()
-                .find(|p| p.approach == Some(approach))
-            {
-                p.green_s = 16.0;
-            }
-            let start = -(WARMUP_STEPS as f64) * 0.1 - rng.gen_range(1.0..4.0);
-            plan.offset_s = plan.offset_for_green_start(approach, start);
-        }
-    }
-
-    // --- The event.
-    let mut event_agent = None;
-    if event != Event::None {
-        agents[sdc].may_change_lanes = false;
-        // No tailgater that could rear-end a hard-braking SDC.
-        reserved.add_route(&sdc_route, sdc_s - 50.0, sdc_s);
-    }
-    match event {
-        Event::None => {}
-        Event::LeadHardBrake => {
-            let size = car_size(rng);
-            let gap = sdc_v * rng.gen_range(1.0..1.5) + 3.0;
-            let s = sdc_s + gap + (4.8 + size.0) / 2.0;
-            let idm = Idm {
-                v0: sdc_v,
-                headway_s: 1.2,
-                min_gap_m: 2.0,
-                accel: 1.2,
-                decel: 2.0,
-                max_decel: 9.5,
-            };
-            let mut lead = agent(AgentKind::Vehicle, size, sdc_route.clone(), s, sdc_v, idm);
-            lead.may_change_lanes = false;
-            lead.hazard = true;
-            lead.script = Script::HardBrake {
-                at_step: rng.gen_range(15..45),
-                decel: rng.gen_range(6.5..9.0),
-                until_speed: if rng.gen_bool(0.5) {
-                    0.0
-                } else {
-                    sdc_v * rng.gen_range(0.2..0.5)
-                },
-            };
-            reserved.add_route(&sdc_route, sdc_s, s + 40.0);
-            event_agent = Some(agents.len());
-            agents.push(lead);
-        }
-        Event::CutIn | Event::MergeConflict => {
-            let target_lane = if event == Event::MergeConflict {
-                map.lanes
-                    .iter()
-                    .position(|l| l.mandatory_merge_before.is_some())
-                    .ok_or("no acceleration lane")?
-            } else {
-                let l = &map.lanes[sdc_lane];
-                let side: Vec<usize> = l.left.iter().chain(&l.right).copied().collect();
-                side[rng.gen_range(0..side.len())]
-            };
-            let size = car_size(rng);
-            let v = sdc_v * rng.gen_range(0.7..0.92);
-            let g = rng.gen_range(2.0..7.0);
-            let closing = (sdc_v - v) * rng.gen_range(2.5..4.5);
-            let ahead = g + 3.0 + closing + (4.8 + size.0) / 2.0;
-            let (p, _) = sdc_route.eval(&map, sdc_s + ahead);
-            let (s_t, _) = map.lanes[target_lane].path.project(p.x, p.y);
-            let room = map.lanes[target_lane]
-                .mandatory_merge_before
-                .unwrap_or(map.lanes[target_lane].path.length() - 60.0);
-            if s_t < 5.0 || s_t > room - 40.0 {
-                return Err(format!("{} vehicle would start off its lane", event.name()));
-            }
-            let route = extend_route(&map, target_lane, rng);
-            let idm = Idm {
-                v0: v,
-                headway_s: 1.0,
-                min_gap_m: 2.0,
-                accel: 1.0,
-                decel: 2.5,
-                max_decel: 8.0,
-            };
-            let mut cutter = agent(AgentKind::Vehicle, size, route, s_t, v, idm);
-            cutter.may_change_lanes = false;
-            cutter.hazard = true;
-            cutter.script = Script::CutInto {
-                target: sdc_lane,
-                gap_lo: g,
-                gap_hi: g + 4.0,
-                duration_s: rng.gen_range(1.6..2.4),
-            };
-            reserved.add_route(&sdc_route, sdc_s, sdc_s + ahead + 60.0);
-            reserved.add(target_lane, s_t - 45.0, s_t + 45.0);
-            if event == Event::MergeConflict {
-                reserved.add(target_lane, 0.0, f64::INFINITY);
-            }
-            event_agent = Some(agents.len());
-            agents.push(cutter);
-        }
-        Event::StalledVehicle => {
-            let l = &map.lanes[sdc_lane];
-            let side: Vec<usize> = l.left.iter().chain(&l.right).copied().collect();
-            let escape = side[rng.gen_range(0..side.len())];
-            let d_stalled = sdc_v * rng.gen_range(5.5..8.0) + 40.0;
-            let s_st = sdc_s + d_stalled;
-            if s_st > sdc_route.length() - 30.0 {
-                return Err("stalled vehicle would sit past the road's end".into());
-            }
-            let size = car_size(rng);
-            let mut stalled = agent(
-                AgentKind::Vehicle,
-                size,
-                sdc_route.clone(),
-                s_st,
-                0.0,
-                Idm {
-                    v0: 0.0,
-                    ..agents[sdc].idm
-                },
-            );
-            stalled.stalled = true;
-            stalled.may_change_lanes = false;
-            let lead_size = car_size(rng);
-            let s_lead = sdc_s + sdc_v * rng.gen_range(1.0..1.4) + 6.0 + (4.8 + lead_size.0) / 2.0;
-            let idm = Idm {
-                v0: sdc_v,
-                headway_s: 1.2,
-                min_gap_m: 2.0,
-                accel: 1.0,
-                decel: 2.0,
-                max_decel: 8.0,
-            };
-            let mut lead = agent(
-                AgentKind::Vehicle,
-                lead_size,
-                sdc_route.clone(),
-                s_lead,
-                sdc_v,
-                idm,
-            );
-            lead.may_change_lanes = false;
-            lead.hazard = true;
-            let stalled_idx = agents.len();
-            let duration = rng.gen_range(1.8..2.6);
-            lead.script = Script::CutOut {
-                stalled: stalled_idx,
-                target: escape,
-                trigger_gap: 0.7 * sdc_v * duration + rng.gen_range(2.0..8.0),
-                duration_s: duration,
-            };
-            agents.push(stalled);
-            event_agent = Some(agents.len());
-            agents.push(lead);
-            reserved.add_route(&sdc_route, sdc_s, f64::INFINITY);
-            let (p0, _) = sdc_route.eval(&map, sdc_s - 60.0);
-            let (p1, _) = sdc_route.eval(&map, s_st + 60.0);
-            let esc = &map.lanes[escape].path;
-            reserved.add(escape, esc.project(p0.x, p0.y).0, esc.project(p1.x, p1.y).0);
-            // The SDC may swerve into the other neighbour too: keep it clear near the stalled car.
-            for &o in side.iter().filter(|&&o| o != escape) {
-                let op = &map.lanes[o].path;
-                reserved.add(o, op.project(p0.x, p0.y).0, op.project(p1.x, p1.y).0);
-            }
-        }
-        Event::PedestrianStepOut => {
-            let sdc_here = sdc_route.eval(&map, sdc_s).0;
-            let ci = map
-                .corridors
-                .iter()
-                .position(|c| {
-                    c.forward_lanes.contains(&sdc_lane) || c.backward_lanes.contains(&sdc_lane)
-                })
-                .ok_or("SDC lane is on no corridor")?;
-            let c = map.corridors[ci].clone();
-            if !c.urban {
-                return Err("pedestrian event on a rural road".into());
-            }
-            let forward = c.forward_lanes.contains(&sdc_lane);
-            let (s_ref, _) = c.reference.project(sdc_here.x, sdc_here.y);
-            let d = sdc_v * rng.gen_range(4.0..7.0) + 15.0;
-            let s_c = if forward { s_ref + d } else { s_ref - d };
-            if s_c < 3.0 || s_c > c.reference.length() - 10.0 {
-                return Err("pedestrian crossing would fall off the corridor".into());
-            }
-            // Kerb on the SDC's right (70 %) or left, crossing to the far sidewalk.
-            let right_of_sdc = rng.gen_bool(0.7);
-            let on_ref_right = right_of_sdc == forward;
-            let (from, to) = if on_ref_right {
-                (c.right_edge - 0.6, c.left_edge + 2.5)
-            } else {
-                (c.left_edge + 0.6, c.right_edge - 2.5)
-            };
-            let (rp, _) = c.reference.eval(s_c);
-            let a = rp.offset(0.0, from);
-            let b = rp.offset(0.0, to);
-            let walk = map.add_lane(Path::segment(a, b), LaneKind::Walk, 0.8);
-            let size = (
-                rng.gen_range(0.5..0.8),
-                rng.gen_range(0.5..0.8),
-                rng.gen_range(1.5..1.9),
-            );
-            let idm = Idm {
-                v0: 0.0,
-                headway_s: 0.5,
-                min_gap_m: 0.3,
-                accel: 3.0,
-                decel: 2.0,
-                max_decel: 4.0,
-            };
-            let mut ped = agent(
-                AgentKind::Pedestrian,
-                size,
-                Route::new(&map, vec![walk]),
-                0.4,
-                0.0,
-                idm,
-            );
-            ped.hazard = true;
-            ped.may_change_lanes = false;
-            ped.script = Script::StepOut {
-                tta_s: rng.gen_range(1.7..2.6),
-                speed: rng.gen_range(1.8..2.8),
-            };
-            let sdc_to_cross = sdc_route.project(&map, rp.x, rp.y, sdc_s, sdc_s + 200.0).0;
-            reserved.add_route(&sdc_route, sdc_s, sdc_to_cross + 40.0);
-            event_agent = Some(agents.len());
-            agents.push(ped);
-        }
-        Event::RedLightRunner => {
-            let conn = sdc_route.lanes[1];
-            let approach = map.lanes[conn]
-                .signal
-                .map(|s| s.approach)
-                .ok_or("SDC route has no signal")?;
-            let arm = if rng.gen_bool(0.5) {
-                (approach + 1) % 4
-            } else {
-                (approach + 3) % 4
-            };
-            let inbound = map.corridors[arm].backward_lanes.clone();
-            let r_lane = inbound[rng.gen_range(0..inbound.len())];
-            let r_route =
-                route_through(&map, r_lane, 0).ok_or("runner has no straight connector")?;
-            // Conflict point of the two connectors.
-            let sp = &map.lanes[conn].path;
-            let rp = &map.lanes[r_route.lanes[1]].path;
-            let mut best = (f64::INFINITY, 0.0, 0.0);
-            let n = (sp.length() / 0.25) as usize;
-            for k in 0..=n {
-                let u = sp.length() * k as f64 / n as f64;
-                let (q, _) = sp.eval(u);
-                let (ur, _) = rp.project(q.x, q.y);
-                let (qr, _) = rp.eval(ur);
-                let dist = (q.x - qr.x).hypot(q.y - qr.y);
-                if dist < best.0 {
-                    best = (dist, u, ur);
-                }
-            }
-            if best.0 > 1.0 {
-                return Err("runner path does not cross the SDC path".into());
-            }
-            let s_conf = sdc_route.cum[1] + best.1;
-            let t_sdc = (s_conf - sdc_s) / sdc_v;
-            let v_r = rng.gen_range(11.0..16.0);
-            let s_r_conf = r_route.cum[1] + best.2;
-            let s_r0 = s_r_conf - v_r * (t_sdc + rng.gen_range(-0.6..0.4));
-            if s_r0 < 5.0 {
-                return Err("runner would start off the map".into());
-            }
-            let size = car_size(rng);
-            let idm = Idm {
-                v0: v_r,
-                headway_s: 0.8,
-                min_gap_m: 1.0,
-                accel: 1.5,
-                decel: 3.0,
-                max_decel: 8.0,
-            };
-            let stop_line = r_route.cum[1];
-            let mut runner = agent(AgentKind::Vehicle, size, r_route, s_r0, v_r, idm);
-            runner.ignore_signals = true;
-            runner.hazard = true;
-            runner.may_change_lanes = false;
-            runner.script = Script::Runner {
-                stop_line_s: stop_line,
-            };
-            reserved.add(r_lane, s_r0 - 40.0, f64::INFINITY);
-            reserved.add_route(&sdc_route, sdc_s, f64::INFINITY);
-            event_agent = Some(agents.len());
-            agents.push(runner);
-        }
-    }
-
-    // --- Background vehicles along every road lane (connectors stay empty at the start).
+    let sdc = place_sdc(&mut d, &road_lanes, family, event, sdc_mix, mode, rng)?;
+    let event_agent = events::stage_event(&mut d, event, &sdc, rng)?;
+    add_background_traffic(&mut d, &road_lanes, gap_mean, speed_factor, rng);
     let t0 = -(WARMUP_STEPS as f64) * 0.1;
-    for &l in &road_lanes {
-        let lane = map.lanes[l].clone();
-        let usable = lane
-            .mandatory_merge_before
-            .map_or(lane.path.length(), |e| e - 10.0);
-        // Rear bumper of the vehicle placed last (placement runs upstream).
-        let mut rear = usable - rng.gen_range(0.0..25.0);
-        let mut ahead_v: Option<f64> = None;
-        let red_ahead = lane.successors.iter().any(|&c| {
-            map.lanes[c]
-                .signal
-                .zip(map.signals.as_ref())
-                .is_some_and(|(sig, plan)| {
-                    plan.light(sig.approach, t0) != crate::signals::Light::Green
-                })
-        });
-        while rear > 3.0 {
-            let route = extend_route(&map, l, rng);
-            let mut proto = background_vehicle(rng, &map, route, rear, 0.0);
-            proto.idm.v0 *= speed_factor;
-            let gap = proto.idm.min_gap_m + rng.gen_range(0.0..2.0) * gap_mean;
-            let half = proto.length / 2.0;
-            let s = rear - gap - half;
-            if s - half < 0.0 {
-                break;
-            }
-            if !reserved.blocks(l, s - half - 2.0, s + half + 2.0) {
-                let mut v = proto.idm.v0 * rng.gen_range(0.85..1.0);
-                if let Some(va) = ahead_v {
-                    // Roughly IDM-consistent: no faster than the leader, slower when close.
-                    v = v
-                        .min(va + 1.0)
-                        .min(((gap - proto.idm.min_gap_m) / proto.idm.headway_s).max(0.0));
-                }
-                if red_ahead || lane.mandatory_merge_before.is_some() {
-                    let d = usable + 10.0 * lane.mandatory_merge_before.is_some() as u8 as f64
-                        - s
-                        - half;
-                    v = v.min((2.0 * 1.5 * (d - 4.0).max(0.0)).sqrt());
-                }
-                let mut a = proto;
-                a.v = v.max(0.0);
-                a.s = s;
-                ahead_v = Some(a.v);
-                agents.push(a);
-            } else {
-                ahead_v = None;
-            }
-            rear = s - half;
-        }
-    }
+    let Draft {
+        mut map,
+        mut agents,
+        mut reserved,
+    } = d;
+    let (sdc_lane, sdc) = (sdc.lane, SDC);
     // Entering traffic at every lane that starts at the map boundary.
     let mut spawners = Vec::new();
     for &l in &road_lanes {
@@ -752,6 +304,253 @@ pub fn stage(
         event,
         event_agent,
     })
+}
+
+/// The lanes the SDC may start on: the main corridor's (straight, curved), the through
+/// lanes long enough (merge) or the inbound arms (intersection), less those the event
+/// cannot use.
+fn sdc_lane_choices(
+    map: &RoadMap,
+    road_lanes: &[usize],
+    family: Family,
+    event: Event,
+) -> Result<Vec<usize>, Reject> {
+    let needs_neighbour = matches!(event, Event::CutIn | Event::StalledVehicle);
+    let candidates: Vec<usize> = match family {
+        Family::Straight | Family::Curved => {
+            let c = &map.corridors[0];
+            c.forward_lanes
+                .iter()
+                .chain(&c.backward_lanes)
+                .copied()
+                .collect()
+        }
+        Family::Merge => road_lanes
+            .iter()
+            .copied()
+            .filter(|&l| {
+                map.lanes[l].mandatory_merge_before.is_none()
+                    && map.lanes[l].predecessors.is_empty()
+                    && map.lanes[l].path.length() > 150.0
+                    && map.lanes[l].path.start().h == map.lanes[road_lanes[0]].path.start().h
+            })
+            .collect(),
+        Family::Intersection => map
+            .corridors
+            .iter()
+            .flat_map(|c| c.backward_lanes.clone())
+            .collect(),
+    };
+    let mut choices: Vec<usize> = candidates
+        .iter()
+        .copied()
+        .filter(|&l| {
+            !needs_neighbour || !map.lanes[l].left.is_empty() || !map.lanes[l].right.is_empty()
+        })
+        .collect();
+    if event == Event::MergeConflict {
+        choices.retain(|&l| is_right_a(map, l));
+    }
+    if choices.is_empty() {
+        return Err(format!(
+            "no SDC lane for {} on this {} map",
+            event.name(),
+            family.name()
+        ));
+    }
+    Ok(choices)
+}
+
+/// Where and how fast the SDC starts.
+struct SdcStart {
+    lane: usize,
+    route: Route,
+    s: f64,
+    v: f64,
+}
+
+/// Places the SDC (agent [`SDC`]): its lane, route, position and speed, the space kept
+/// clear around it, and the signal timing its approach needs.
+fn place_sdc(
+    d: &mut Draft,
+    road_lanes: &[usize],
+    family: Family,
+    event: Event,
+    sdc_mix: &SdcMix,
+    mode: SdcMode,
+    rng: &mut ChaCha8Rng,
+) -> Result<SdcStart, Reject> {
+    let Draft {
+        map,
+        agents,
+        reserved,
+    } = d;
+    let speed_factor = mode.speed_factor();
+    let choices = sdc_lane_choices(map, road_lanes, family, event)?;
+    let sdc_lane = choices[rng.gen_range(0..choices.len())];
+    let limit = map.lanes[sdc_lane].speed_limit();
+    let lane_len = map.lanes[sdc_lane].path.length();
+    let (sdc_route, sdc_s) = if family == Family::Intersection {
+        let d_stop = match event {
+            Event::RedLightRunner => rng.gen_range(40.0..70.0),
+            Event::PedestrianStepOut => rng.gen_range(70.0..115.0),
+            Event::LeadHardBrake => rng.gen_range(40.0..95.0),
+            _ => rng.gen_range(5.0..95.0),
+        };
+        let mut moves = vec![0];
+        if connector(map, sdc_lane, 1).is_some() && event != Event::PedestrianStepOut {
+            moves.push(1);
+        }
+        if connector(map, sdc_lane, -1).is_some() && event != Event::RedLightRunner {
+            moves.push(-1);
+        }
+        let m = moves[rng.gen_range(0..moves.len())];
+        let route = route_through(map, sdc_lane, m).ok_or("no connector for the SDC")?;
+        (route, lane_len - d_stop - 2.4)
+    } else if event == Event::MergeConflict {
+        // The merger will start 10–60 m into the acceleration lane, about 25–45 m ahead.
+        let accel = map
+            .lanes
+            .iter()
+            .position(|l| l.mandatory_merge_before.is_some())
+            .ok_or("merge map without an acceleration lane")?;
+        let a0 = map.lanes[accel].path.start();
+        let (s_a0, _) = map.lanes[sdc_lane].path.project(a0.x, a0.y);
+        let s = s_a0 + rng.gen_range(10.0..60.0) - rng.gen_range(25.0..45.0);
+        if s < 20.0 {
+            return Err("SDC would start before the map".into());
+        }
+        (extend_route(map, sdc_lane, rng), s)
+    } else {
+        (extend_route(map, sdc_lane, rng), rng.gen_range(60.0..100.0))
+    };
+    // Mundane intersections: a share start with the SDC's approach turning green.
+    if family == Family::Intersection
+        && event == Event::None
+        && rng.gen_bool(sdc_mix.intersection_green)
+    {
+        if let (Some(plan), Some(head)) =
+            (map.signals.as_mut(), map.lanes[sdc_route.lanes[1]].signal)
+        {
+            let start = rng.gen_range(-12.0..2.0);
+            plan.offset_s = plan.offset_for_green_start(head.approach, start);
+        }
+    }
+    let mut sdc_v = match mode {
+        SdcMode::Parked | SdcMode::Waiting { .. } => 0.0,
+        _ => limit * speed_factor * rng.gen_range(0.75..0.95),
+    };
+    if let (Some(plan), Some(head)) = (
+        map.signals.as_ref(),
+        sdc_route.lanes.get(1).and_then(|&c| map.lanes[c].signal),
+    ) {
+        let t0 = -(WARMUP_STEPS as f64) * 0.1;
+        if event == Event::None && plan.light(head.approach, t0) != crate::signals::Light::Green {
+            let d = sdc_route.cum[1] - sdc_s - 2.4;
+            sdc_v = sdc_v.min((2.0 * 1.2 * (d - 4.0).max(0.0)).sqrt());
+        }
+    }
+    let mut driver = sdc_agent(rng, sdc_route.clone(), sdc_s, sdc_v, limit * speed_factor);
+    driver.hold_until_s = mode.hold_until_s();
+    agents.push(driver);
+    reserved.add_route(
+        &sdc_route,
+        sdc_s - 12.0 - 0.8 * sdc_v,
+        sdc_s + 8.0 + 1.3 * sdc_v,
+    );
+
+    // Intersection signal timing: green for the SDC in events that need it moving.
+    if let Some(plan) = map.signals.as_mut() {
+        let approach = map.lanes[sdc_route.lanes[1]]
+            .signal
+            .map(|s| s.approach)
+            .unwrap_or(0);
+        if event != Event::None {
+            if let Some(p) = plan
+                .phases
+                .iter_mut()
+                .find(|p| p.approach == Some(approach))
+            {
+                p.green_s = 16.0;
+            }
+            let start = -(WARMUP_STEPS as f64) * 0.1 - rng.gen_range(1.0..4.0);
+            plan.offset_s = plan.offset_for_green_start(approach, start);
+        }
+    }
+    Ok(SdcStart {
+        lane: sdc_lane,
+        route: sdc_route,
+        s: sdc_s,
+        v: sdc_v,
+    })
+}
+
+/// Background vehicles along every road lane, placed upstream from each lane's end
+/// (connectors stay empty at the start).
+fn add_background_traffic(
+    d: &mut Draft,
+    road_lanes: &[usize],
+    gap_mean: f64,
+    speed_factor: f64,
+    rng: &mut ChaCha8Rng,
+) {
+    let Draft {
+        map,
+        agents,
+        reserved,
+    } = d;
+    let t0 = -(WARMUP_STEPS as f64) * 0.1;
+    for &l in road_lanes {
+        let lane = map.lanes[l].clone();
+        let usable = lane
+            .mandatory_merge_before
+            .map_or(lane.path.length(), |e| e - 10.0);
+        // Rear bumper of the vehicle placed last (placement runs upstream).
+        let mut rear = usable - rng.gen_range(0.0..25.0);
+        let mut ahead_v: Option<f64> = None;
+        let red_ahead = lane.successors.iter().any(|&c| {
+            map.lanes[c]
+                .signal
+                .zip(map.signals.as_ref())
+                .is_some_and(|(sig, plan)| {
+                    plan.light(sig.approach, t0) != crate::signals::Light::Green
+                })
+        });
+        while rear > 3.0 {
+            let route = extend_route(map, l, rng);
+            let mut proto = background_vehicle(rng, map, route, rear, 0.0);
+            proto.idm.v0 *= speed_factor;
+            let gap = proto.idm.min_gap_m + rng.gen_range(0.0..2.0) * gap_mean;
+            let half = proto.length / 2.0;
+            let s = rear - gap - half;
+            if s - half < 0.0 {
+                break;
+            }
+            if !reserved.blocks(l, s - half - 2.0, s + half + 2.0) {
+                let mut v = proto.idm.v0 * rng.gen_range(0.85..1.0);
+                if let Some(va) = ahead_v {
+                    // Roughly IDM-consistent: no faster than the leader, slower when close.
+                    v = v
+                        .min(va + 1.0)
+                        .min(((gap - proto.idm.min_gap_m) / proto.idm.headway_s).max(0.0));
+                }
+                if red_ahead || lane.mandatory_merge_before.is_some() {
+                    let d = usable + 10.0 * lane.mandatory_merge_before.is_some() as u8 as f64
+                        - s
+                        - half;
+                    v = v.min((2.0 * 1.5 * (d - 4.0).max(0.0)).sqrt());
+                }
+                let mut a = proto;
+                a.v = v.max(0.0);
+                a.s = s;
+                ahead_v = Some(a.v);
+                agents.push(a);
+            } else {
+                ahead_v = None;
+            }
+            rear = s - half;
+        }
+    }
 }
 
 /// Vehicles placed upstream of a standing SDC on its lane start no faster than they can stop
