@@ -28,6 +28,15 @@ synth:
     - 0.08
     - 0.35
     intersection_green: 0.2
+  background:
+    car_park_share: 0.45
+    car_park_rows:
+    - 1
+    - 3
+    car_park_occupancy: 0.65
+    pedestrians:
+    - 6
+    - 32
   max_attempts: 64
 split:
   eval_fraction: 0.1
