@@ -318,7 +318,7 @@ impl SuiteConfig {
     pub fn from_file(path: &Path) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading config {}", path.display()))?;
-        let cfg: Self = serde_yaml::from_str(&text)
+        let cfg: Self = yaml_serde::from_str(&text)
             .with_context(|| format!("parsing config {}", path.display()))?;
         cfg.validate()
             .with_context(|| format!("checking config {}", path.display()))?;
@@ -360,11 +360,11 @@ mod tests {
     fn validation_rollouts_default_is_unwritten_and_other_values_are_kept() {
         let mut cfg = tiny();
         assert_eq!(cfg.train.validation_rollouts, DEFAULT_VALIDATION_ROLLOUTS);
-        let yaml = serde_yaml::to_string(&cfg).unwrap();
+        let yaml = yaml_serde::to_string(&cfg).unwrap();
         assert!(!yaml.contains("validation_rollouts"), "{yaml}");
         cfg.train.validation_rollouts = 8;
-        let yaml = serde_yaml::to_string(&cfg).unwrap();
-        let back: SuiteConfig = serde_yaml::from_str(&yaml).unwrap();
+        let yaml = yaml_serde::to_string(&cfg).unwrap();
+        let back: SuiteConfig = yaml_serde::from_str(&yaml).unwrap();
         assert_eq!(back.train.validation_rollouts, 8);
     }
 
@@ -373,13 +373,13 @@ mod tests {
         let mut cfg = tiny();
         assert_eq!(cfg.eval.backend, eval::backend::BackendKind::Native);
         // The default is not serialised, so stage cache keys of existing runs stay valid.
-        let yaml = serde_yaml::to_string(&cfg).unwrap();
+        let yaml = yaml_serde::to_string(&cfg).unwrap();
         assert!(!yaml.contains("backend"), "{yaml}");
-        let back: SuiteConfig = serde_yaml::from_str(&yaml).unwrap();
+        let back: SuiteConfig = yaml_serde::from_str(&yaml).unwrap();
         assert_eq!(back.eval.backend, eval::backend::BackendKind::Native);
         cfg.eval.backend = eval::backend::BackendKind::Waymax;
         cfg.validate().unwrap();
-        assert!(serde_yaml::to_string(&cfg)
+        assert!(yaml_serde::to_string(&cfg)
             .unwrap()
             .contains("backend: waymax"));
     }
@@ -397,10 +397,33 @@ mod tests {
     }
 
     #[test]
+    fn an_unknown_field_is_refused_with_its_name_and_its_line_and_column() {
+        // Line 45 of suite-tiny.yaml becomes `  devise: cpu` (the train section).
+        let text = tiny_yaml_with("  device: auto\n", "  device: auto\n  devise: cpu\n");
+        assert_eq!(text.lines().nth(44), Some("  devise: cpu"));
+        let err = yaml_serde::from_str::<SuiteConfig>(&text)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown field `devise`"), "{err}");
+        assert!(err.contains("line 45 column 3"), "{err}");
+        let synth =
+            synth::SynthConfig::from_yaml_str("scenarios: 10\nseeed: 3\n", Path::new("s.yaml"))
+                .unwrap_err()
+                .to_string();
+        assert!(
+            synth.contains("s.yaml")
+                && synth.contains("unknown field `seeed`")
+                && synth.contains("line 2 column 1"),
+            "{synth}"
+        );
+    }
+
+    #[test]
     fn closed_choices_serialise_by_their_names_and_unknown_ones_are_refused_with_the_allowed_values(
     ) {
         // The names stage cache keys were computed from stay what they were.
-        let yaml = serde_yaml::to_string(&tiny()).unwrap();
+        let yaml = yaml_serde::to_string(&tiny()).unwrap();
         for line in [
             "device: auto",
             "sim_agents: log_replay",
@@ -432,7 +455,7 @@ mod tests {
             ),
         ] {
             let text = tiny_yaml_with(from, to);
-            let err = serde_yaml::from_str::<SuiteConfig>(&text)
+            let err = yaml_serde::from_str::<SuiteConfig>(&text)
                 .map(|_| ())
                 .unwrap_err()
                 .to_string();

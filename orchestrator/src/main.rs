@@ -213,7 +213,7 @@ fn synth_cmd(args: &cli::SynthArgs) -> anyhow::Result<ExitCode> {
     let cfg = stages::data::synth_config(args.events.as_deref(), args.scenarios, args.seed)?;
     let summary = stages::data::generate(&cfg, &args.out)?;
     println!("{}", synth::report(&summary));
-    std::fs::write(args.out.join("config.yaml"), serde_yaml::to_string(&cfg)?)?;
+    std::fs::write(args.out.join("config.yaml"), yaml_serde::to_string(&cfg)?)?;
     Ok(ExitCode::SUCCESS)
 }
 

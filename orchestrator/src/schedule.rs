@@ -35,7 +35,7 @@ pub struct Variant {
     pub note: String,
     /// A partial `train` section (nested mappings merge, other values replace).
     #[serde(default)]
-    pub train: serde_yaml::Value,
+    pub train: yaml_serde::Value,
     /// Other agents than the plan's (e.g. only those the change can affect).
     #[serde(default)]
     pub agents: Option<Vec<String>>,
@@ -48,7 +48,7 @@ impl StudyPlan {
     pub fn from_file(path: &Path) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading schedule plan {}", path.display()))?;
-        let plan: Self = serde_yaml::from_str(&text)
+        let plan: Self = yaml_serde::from_str(&text)
             .with_context(|| format!("parsing schedule plan {}", path.display()))?;
         if plan.variants.is_empty() {
             bail!("schedule plan {}: no variants", path.display());
@@ -58,9 +58,9 @@ impl StudyPlan {
 }
 
 /// `patch` merged into `base`: mappings key by key, anything else replaced.
-fn merge(base: &mut serde_yaml::Value, patch: &serde_yaml::Value) {
+fn merge(base: &mut yaml_serde::Value, patch: &yaml_serde::Value) {
     match (base, patch) {
-        (serde_yaml::Value::Mapping(b), serde_yaml::Value::Mapping(p)) => {
+        (yaml_serde::Value::Mapping(b), yaml_serde::Value::Mapping(p)) => {
             for (k, v) in p {
                 match b.get_mut(k) {
                     Some(slot) => merge(slot, v),
@@ -77,9 +77,9 @@ fn merge(base: &mut serde_yaml::Value, patch: &serde_yaml::Value) {
 
 /// The suite's train section with a variant's patch (unknown fields are refused).
 pub fn patched(base: &TrainSection, variant: &Variant) -> anyhow::Result<TrainSection> {
-    let mut value = serde_yaml::to_value(base)?;
+    let mut value = yaml_serde::to_value(base)?;
     merge(&mut value, &variant.train);
-    serde_yaml::from_value(value)
+    yaml_serde::from_value(value)
         .with_context(|| format!("variant `{}`: its train patch", variant.name))
 }
 
@@ -226,8 +226,8 @@ fn write(
     std::fs::write(out.join("schedule.csv"), points)?;
     std::fs::write(out.join("summary.csv"), summary)?;
     std::fs::write(out.join("summary.md"), md)?;
-    std::fs::write(out.join("plan.yaml"), serde_yaml::to_string(plan)?)?;
-    std::fs::write(out.join("config.yaml"), serde_yaml::to_string(cfg)?)?;
+    std::fs::write(out.join("plan.yaml"), yaml_serde::to_string(plan)?)?;
+    std::fs::write(out.join("config.yaml"), yaml_serde::to_string(cfg)?)?;
     Ok(())
 }
 
@@ -271,7 +271,7 @@ mod tests {
         Variant {
             name: "v".into(),
             note: "n".into(),
-            train: serde_yaml::from_str(train).unwrap(),
+            train: yaml_serde::from_str(train).unwrap(),
             agents: None,
             seeds: None,
         }

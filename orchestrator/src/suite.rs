@@ -417,7 +417,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     )?;
     std::fs::write(
         paths.results.join("config.yaml"),
-        serde_yaml::to_string(cfg)?,
+        yaml_serde::to_string(cfg)?,
     )?;
     crate::backend::record(&paths.results, backend.as_ref())?;
     write_skipped(&paths.results, &index.skipped)?;

@@ -400,7 +400,7 @@ impl Default for SynthConfig {
 impl SynthConfig {
     /// Parses a YAML (or JSON) config; `path` only labels errors. Unknown fields are an error.
     pub fn from_yaml_str(text: &str, path: &Path) -> Result<Self> {
-        let cfg: Self = serde_yaml::from_str(text).map_err(|e| SynthError::ConfigParse {
+        let cfg: Self = yaml_serde::from_str(text).map_err(|e| SynthError::ConfigParse {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
