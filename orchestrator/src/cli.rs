@@ -115,7 +115,7 @@ pub struct ScoreArgs {
 pub struct TrainArgs {
     /// The agent: CQL, CQL+BC, CQL-H, CQL-HS, CQL-E, CQL-ES, CQL-AR or CQL-ARS.
     #[arg(long)]
-    pub agent: String,
+    pub agent: scoring::Agent,
     /// The training seed (run-suite trains seeds 0..seeds-1 of its config's `seed`).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

@@ -132,7 +132,7 @@ impl EvalCorpusConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct AnalysisSection {
     /// The agent every effect is measured against.
-    pub baseline: String,
+    pub baseline: scoring::Agent,
     /// The primary endpoint: a `table.csv` metric column (Holm-corrected across the curated agents).
     #[serde(with = "by_name")]
     pub primary_endpoint: eval::Outcome,
@@ -147,7 +147,7 @@ pub struct AnalysisSection {
 impl Default for AnalysisSection {
     fn default() -> Self {
         Self {
-            baseline: "CQL+BC".into(),
+            baseline: scoring::Agent::CqlBc,
             primary_endpoint: eval::Outcome::Metric(eval::Metric::CollisionRate),
             primary_protocol: eval::Protocol::Study,
             alpha: 0.05,
@@ -159,25 +159,18 @@ impl Default for AnalysisSection {
 impl AnalysisSection {
     /// The analysis settings, with the bootstrap's resamples and seed.
     pub fn to_config(&self, resamples: usize, seed: u64) -> anyhow::Result<eval::AnalysisConfig> {
-        if !scoring::agents::agent_names().contains(&self.baseline.as_str()) {
-            bail!(
-                "config: analysis.baseline `{}` is not one of the agents {}",
-                self.baseline,
-                scoring::agents::agent_names().join(", ")
-            );
-        }
         if !(self.alpha > 0.0 && self.alpha < 1.0 && self.power > 0.0 && self.power < 1.0) {
             bail!("config: analysis.alpha and analysis.power must lie in (0, 1)");
         }
-        let compared = scoring::agents::agent_names()
+        let compared = scoring::Agent::ALL
             .into_iter()
-            .filter(|a| *a != self.baseline && *a != "CQL")
-            .map(String::from)
+            .filter(|&a| a != self.baseline && a != scoring::Agent::Cql)
+            .map(|a| a.name().to_string())
             .collect();
         Ok(eval::AnalysisConfig {
             resamples,
             seed,
-            baseline: self.baseline.clone(),
+            baseline: self.baseline.name().to_string(),
             compared,
             primary: self.primary_endpoint,
             primary_protocol: self.primary_protocol,
@@ -467,14 +460,21 @@ mod tests {
 
     #[test]
     fn analysis_and_sensitivity_settings_are_checked() {
-        let mut cfg = tiny();
+        let cfg = tiny();
         let a = cfg.analysis.to_config(2000, 0).unwrap();
         assert_eq!(a.baseline, "CQL+BC");
         assert_eq!(a.compared.len(), 6, "the six curated agents");
         assert!(!a.compared.iter().any(|x| x == "CQL" || x == "CQL+BC"));
-        cfg.analysis.baseline = "CQL+B".into();
-        let err = cfg.analysis.to_config(2000, 0).unwrap_err().to_string();
-        assert!(err.contains("CQL+B") && err.contains("CQL-ARS"), "{err}");
+        // An unknown baseline is refused where the config is read.
+        let text = tiny_yaml_with("", "analysis: { baseline: CQL+B }");
+        let err = yaml_serde::from_str::<SuiteConfig>(&text)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("unknown agent `CQL+B`") && err.contains("CQL-ARS"),
+            "{err}"
+        );
         let mut cfg = tiny();
         cfg.eval.sensitivity_sim_agents = Some(eval::SimAgentsChoice::LogReplay);
         assert!(cfg.validate().unwrap_err().to_string().contains("differ"));

@@ -93,7 +93,7 @@ fn featurize_cmd(args: &cli::SuiteArgs) -> anyhow::Result<ExitCode> {
 
 fn train_cmd(args: &cli::TrainArgs) -> anyhow::Result<ExitCode> {
     let (cfg, paths) = suite_of(&args.suite)?;
-    let dir = suite::train_one(&cfg, &paths, &args.agent, args.seed)?;
+    let dir = suite::train_one(&cfg, &paths, args.agent, args.seed)?;
     println!(
         "trained {} seed {}: {}",
         args.agent,

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{SuiteConfig, TrainSection};
 use crate::convergence::{self, Convergence};
 use crate::curves::AgentRuns;
-use crate::stages::train::{agent_def, train_runs, AgentDef};
+use crate::stages::train::{train_runs, Agent, AgentDef};
 use crate::suite::{prepare_training, SuitePaths};
 
 /// What to train: agents, seeds and the schedule variants.
@@ -20,7 +20,7 @@ use crate::suite::{prepare_training, SuitePaths};
 #[serde(deny_unknown_fields)]
 pub struct StudyPlan {
     /// The agents every variant trains (table names).
-    pub agents: Vec<String>,
+    pub agents: Vec<Agent>,
     /// Seeds per agent (the suite's first ones).
     pub seeds: usize,
     pub variants: Vec<Variant>,
@@ -38,7 +38,7 @@ pub struct Variant {
     pub train: yaml_serde::Value,
     /// Other agents than the plan's (e.g. only those the change can affect).
     #[serde(default)]
-    pub agents: Option<Vec<String>>,
+    pub agents: Option<Vec<Agent>>,
     /// Other seeds per agent than the plan's.
     #[serde(default)]
     pub seeds: Option<usize>,
@@ -83,10 +83,6 @@ pub fn patched(base: &TrainSection, variant: &Variant) -> anyhow::Result<TrainSe
         .with_context(|| format!("variant `{}`: its train patch", variant.name))
 }
 
-fn agent_defs(names: &[String]) -> anyhow::Result<Vec<&'static AgentDef>> {
-    names.iter().map(|n| agent_def(n)).collect()
-}
-
 /// One variant's trained runs and their convergence.
 struct VariantResult {
     variant: Variant,
@@ -111,7 +107,13 @@ pub fn run(
         check
             .validate()
             .with_context(|| format!("variant `{}`", v.name))?;
-        let defs = agent_defs(v.agents.as_ref().unwrap_or(&plan.agents))?;
+        let defs: Vec<&'static AgentDef> = v
+            .agents
+            .as_ref()
+            .unwrap_or(&plan.agents)
+            .iter()
+            .map(|a| a.def())
+            .collect();
         let seeds = v.seeds.unwrap_or(plan.seeds);
         jobs.push((v.clone(), section, defs, seeds));
     }
@@ -295,5 +297,23 @@ mod tests {
         assert_eq!(patched(&base, &variant("")).unwrap(), base);
         let err = patched(&base, &variant("cql: { bc_ramp: 7 }")).unwrap_err();
         assert!(format!("{err:#}").contains("bc_ramp"), "{err:#}");
+    }
+
+    #[test]
+    fn the_committed_plans_parse_and_an_unknown_agent_is_refused() {
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        for name in ["schedule-study.yaml", "schedule-study-2.yaml"] {
+            let plan = StudyPlan::from_file(&configs.join(name)).unwrap();
+            assert!(plan.agents.contains(&Agent::CqlBc), "{name}");
+        }
+        let err =
+            yaml_serde::from_str::<StudyPlan>("agents: [CQL-H, CQL-Q]\nseeds: 1\nvariants: []")
+                .map(|_| ())
+                .unwrap_err()
+                .to_string();
+        assert!(
+            err.contains("unknown agent `CQL-Q`") && err.contains("CQL-ARS"),
+            "{err}"
+        );
     }
 }

@@ -16,7 +16,7 @@ use crate::stages::evaluate::{
 };
 use crate::stages::featurize::{featurize_stage, store_key};
 use crate::stages::score::{score_stage, ScoreInputs, Scores};
-use crate::stages::train::{agent_def, train_all, TrainSources};
+use crate::stages::train::{train_all, Agent, TrainSources};
 use crate::stages::{is_done, mark_done};
 
 /// Where a suite reads and writes.
@@ -188,10 +188,9 @@ pub fn featurize_only(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<P
 pub fn train_one(
     cfg: &SuiteConfig,
     paths: &SuitePaths,
-    agent: &str,
+    agent: Agent,
     seed: u64,
 ) -> anyhow::Result<PathBuf> {
-    agent_def(agent)?; // an unknown name fails before any stage runs
     let device = learn::device::select(cfg.train.device)?;
     let setup = prepare_training(cfg, paths, device)?;
     let data = setup.sources.data();

@@ -72,7 +72,94 @@ pub const AGENTS: [AgentDef; 8] = [
 
 /// The agent called `name`, if it is one of [`AGENTS`].
 pub fn agent(name: &str) -> Option<&'static AgentDef> {
-    AGENTS.iter().find(|a| a.name == name)
+    name.parse::<Agent>().ok().map(Agent::def)
+}
+
+/// One of the study's eight agents, as configs and the command line name it (`CQL+BC`,
+/// `CQL-ARS`, …): parsed once where it is read, an unknown name refused with the allowed
+/// ones. Serialised by its name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Agent {
+    /// `CQL`.
+    Cql,
+    /// `CQL+BC`.
+    CqlBc,
+    /// `CQL-H`.
+    CqlH,
+    /// `CQL-HS`.
+    CqlHs,
+    /// `CQL-E`.
+    CqlE,
+    /// `CQL-ES`.
+    CqlEs,
+    /// `CQL-AR`.
+    CqlAr,
+    /// `CQL-ARS`.
+    CqlArs,
+}
+
+impl Agent {
+    /// Every agent, in the published table's order (that of [`AGENTS`]).
+    pub const ALL: [Agent; 8] = [
+        Agent::Cql,
+        Agent::CqlBc,
+        Agent::CqlH,
+        Agent::CqlHs,
+        Agent::CqlE,
+        Agent::CqlEs,
+        Agent::CqlAr,
+        Agent::CqlArs,
+    ];
+
+    /// Its row of the agent table.
+    pub fn def(self) -> &'static AgentDef {
+        &AGENTS[self as usize]
+    }
+
+    /// Its name in configs, tables and outputs.
+    pub fn name(self) -> &'static str {
+        self.def().name
+    }
+}
+
+/// A name that is not one of the study's agents.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown agent `{name}` (agents: {})", agent_names().join(", "))]
+pub struct UnknownAgent {
+    /// The name given.
+    pub name: String,
+}
+
+impl std::str::FromStr for Agent {
+    type Err = UnknownAgent;
+
+    fn from_str(s: &str) -> Result<Self, UnknownAgent> {
+        Agent::ALL
+            .into_iter()
+            .find(|a| a.name() == s)
+            .ok_or_else(|| UnknownAgent {
+                name: s.to_string(),
+            })
+    }
+}
+
+impl std::fmt::Display for Agent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl serde::Serialize for Agent {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Agent {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        name.parse().map_err(serde::de::Error::custom)
+    }
 }
 
 /// The curated agents by family, (family, timestep agent, scenario agent), in table order.
@@ -125,5 +212,26 @@ mod tests {
             ]
         );
         assert_eq!(agent_names().len(), 8);
+    }
+
+    #[test]
+    fn every_agent_names_its_own_row_and_parses_back_from_its_name() {
+        for (i, a) in Agent::ALL.into_iter().enumerate() {
+            assert_eq!(a as usize, i);
+            assert_eq!(a.def(), &AGENTS[i]);
+            assert_eq!(a.name().parse::<Agent>(), Ok(a));
+            assert_eq!(a.to_string(), AGENTS[i].name);
+        }
+        let err = "CQL-X".parse::<Agent>().unwrap_err().to_string();
+        assert!(
+            err.contains("unknown agent `CQL-X`") && err.contains("CQL-ARS"),
+            "{err}"
+        );
+        assert_eq!(
+            "cql+bc".parse::<Agent>(),
+            Err(UnknownAgent {
+                name: "cql+bc".into()
+            })
+        );
     }
 }

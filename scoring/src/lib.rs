@@ -30,7 +30,7 @@ pub mod report;
 pub mod scoreset;
 pub mod stats;
 
-pub use agents::{AgentDef, Sampling, AGENTS};
+pub use agents::{Agent, AgentDef, Sampling, UnknownAgent, AGENTS};
 pub use config::ScoringConfig;
 pub use ensemble::{score_ensemble, EnsembleConfig, ScoutPredictions, VoteMode};
 pub use error::{Result, ScoringError};

@@ -107,7 +107,7 @@ pub struct SuiteOnly {
 pub struct TrainArgs {
     /// Agent name (CQL, CQL+BC, CQL-H, …).
     #[arg(long)]
-    pub agent: String,
+    pub agent: scoring::Agent,
     /// Training seed.
     #[arg(long)]
     pub seed: u64,
@@ -210,7 +210,7 @@ pub fn shard(cmd: &ShardCommand) -> anyhow::Result<ExitCode> {
         ShardCommand::Synth(a) => synth::part(&Context::new(&a.suite)?, a.shard),
         ShardCommand::Featurize(a) => featurize::part(&Context::new(&a.suite)?, a.shard),
         ShardCommand::Score(a) => score::part(&Context::new(&a.suite)?, a.shard),
-        ShardCommand::Train(a) => train::one(&Context::new(&a.suite)?, &a.agent, a.seed),
+        ShardCommand::Train(a) => train::one(&Context::new(&a.suite)?, a.agent, a.seed),
         ShardCommand::Evaluate(a) => {
             evaluate::part(&Context::with_seeds(&a.suite, a.seeds)?, a.shard)
         }

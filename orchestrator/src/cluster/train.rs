@@ -3,7 +3,7 @@
 use super::index::load_index;
 use super::Context;
 use crate::stages::featurize::featurize_stage;
-use crate::stages::train::{agent_def, train_one, TrainSources, AGENTS};
+use crate::stages::train::{train_one, Agent, TrainSources, AGENTS};
 
 /// The finished store, the scores of the suite (scoring runs here if it has not yet) and
 /// the validation scenarios.
@@ -21,8 +21,7 @@ pub(super) fn store_and_scores(ctx: &Context, device: tch::Device) -> anyhow::Re
     )
 }
 
-pub fn one(ctx: &Context, agent: &str, seed: u64) -> anyhow::Result<()> {
-    agent_def(agent)?; // an unknown name fails before any stage runs
+pub fn one(ctx: &Context, agent: Agent, seed: u64) -> anyhow::Result<()> {
     let device = learn::device::select(ctx.cfg.train.device)?;
     let sources = store_and_scores(ctx, device)?;
     let dir = train_one(

@@ -20,7 +20,7 @@ use crate::config::{SuiteConfig, TrainSection};
 use crate::progress;
 use crate::validation::ClosedLoopValidator;
 
-pub use scoring::agents::{AgentDef, Sampling, AGENTS};
+pub use scoring::agents::{Agent, AgentDef, Sampling, AGENTS};
 
 /// A folder-safe form of an agent name (`CQL+BC` → `CQL_BC`).
 pub fn folder_name(agent: &str) -> String {
@@ -50,16 +50,6 @@ pub struct TrainData<'a> {
     /// Closed-loop validation on the validation scenarios (`None`: off).
     pub closed_loop: Option<&'a dyn ClosedLoopValidation>,
     pub scores: &'a Scores,
-}
-
-/// The agent of a table name, or an error listing the names.
-pub fn agent_def(name: &str) -> anyhow::Result<&'static AgentDef> {
-    AGENTS.iter().find(|a| a.name == name).with_context(|| {
-        format!(
-            "unknown agent `{name}` (agents: {})",
-            AGENTS.map(|a| a.name).join(", ")
-        )
-    })
 }
 
 /// What training reads, owned ([`TrainData`] borrows it): the store and its key, the scores,
@@ -243,13 +233,12 @@ pub fn train_one(
     root: &Path,
     data: &TrainData<'_>,
     section: &TrainSection,
-    name: &str,
+    agent: Agent,
     seed: u64,
     device: tch::Device,
 ) -> anyhow::Result<PathBuf> {
-    let agent = agent_def(name)?;
-    let mut dirs = train_runs(root, data, section, &[(agent, seed)], device)
-        .with_context(|| format!("training {name} seed {seed}"))?;
+    let mut dirs = train_runs(root, data, section, &[(agent.def(), seed)], device)
+        .with_context(|| format!("training {agent} seed {seed}"))?;
     Ok(dirs.remove(0))
 }
 
