@@ -9,6 +9,8 @@
 //! one frame (the private `frame` module): the title, a legend strip under it that never
 //! covers data, and the axis styling.
 
+#![warn(missing_docs)]
+
 mod frame;
 pub mod radar;
 pub mod rows;
@@ -29,18 +31,34 @@ pub use xy::{
 /// Errors while drawing or writing a figure.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
+    /// The drawing backend failed.
     #[error("cannot draw figure {path}: {message}")]
-    Draw { path: PathBuf, message: String },
+    Draw {
+        /// The figure's file.
+        path: PathBuf,
+        /// The backend's message.
+        message: String,
+    },
+    /// The data cannot be drawn (empty, not finite, mismatched lengths).
     #[error("figure {path}: {message}")]
-    Input { path: PathBuf, message: String },
+    Input {
+        /// The figure's file.
+        path: PathBuf,
+        /// What is wrong with the data.
+        message: String,
+    },
+    /// A written figure cannot be read back.
     #[error("cannot read figure {path}: {source}")]
     Read {
+        /// The figure's file.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
 }
 
+/// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, PlotError>;
 
 /// The canvas size of every figure but the row charts that need more height

@@ -225,16 +225,22 @@ fn row_chart<'p>(
 /// per seed), drawn as dots over the bar.
 #[derive(Debug, Clone, Default)]
 pub struct Bar {
+    /// The bar's label.
     pub label: String,
+    /// Its height.
     pub value: f64,
+    /// Its whisker `(lo, hi)`.
     pub interval: Option<(f64, f64)>,
+    /// The dots over it.
     pub points: Vec<f64>,
 }
 
 /// What a bar chart's dots and whiskers stand for, as its legend names them.
 #[derive(Debug, Clone, Copy)]
 pub struct BarMarks<'a> {
+    /// What a dot is (e.g. "one seed").
     pub points: &'a str,
+    /// What a whisker is (e.g. "95 % interval").
     pub interval: &'a str,
 }
 
@@ -376,10 +382,15 @@ fn draw_bar(
 /// with its interval `[lo, hi]`, under the heading `group` (e.g. a stratum).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForestRow {
+    /// The row's label.
     pub label: String,
+    /// The heading it is drawn under.
     pub group: String,
+    /// The effect.
     pub delta: f64,
+    /// Its interval's lower end.
     pub lo: f64,
+    /// Its interval's upper end.
     pub hi: f64,
 }
 

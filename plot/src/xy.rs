@@ -16,8 +16,11 @@ use crate::{colour, finite_extent, input_err, padded_range, text_colour, Result,
 /// One histogram bin: `[lo, hi)` and its count.
 #[derive(Debug, Clone, Copy)]
 pub struct Bin {
+    /// Lower edge (inclusive).
     pub lo: f64,
+    /// Upper edge (exclusive).
     pub hi: f64,
+    /// Its count (or share).
     pub count: f64,
 }
 
@@ -59,7 +62,9 @@ pub fn histogram(path: &Path, title: &str, x_label: &str, bins: &[Bin], log_y: b
 /// A named series of (x, y) points.
 #[derive(Debug, Clone)]
 pub struct Series {
+    /// Its legend name.
     pub name: String,
+    /// Its (x, y) points.
     pub points: Vec<(f64, f64)>,
 }
 
@@ -116,8 +121,11 @@ fn draw_lines(chart: &mut Chart<'_, '_>, series: &[Series], path: &Path) -> Resu
 /// One panel of [`line_panels`]: its own title, y axis and series.
 #[derive(Debug, Clone)]
 pub struct LinePanel {
+    /// The panel's title.
     pub title: String,
+    /// Its y axis label.
     pub y_label: String,
+    /// Its series.
     pub series: Vec<Series>,
 }
 
@@ -174,8 +182,11 @@ pub fn line_panels(path: &Path, title: &str, x_label: &str, panels: &[LinePanel]
 /// `band[i] = (lo, hi)` is the band over the same stretch.
 #[derive(Debug, Clone)]
 pub struct StepCurve {
+    /// Its legend name.
     pub name: String,
+    /// Its (x, y) knots, x ascending.
     pub knots: Vec<(f64, f64)>,
+    /// The band `(lo, hi)` per knot.
     pub band: Option<Vec<(f64, f64)>>,
 }
 
@@ -398,8 +409,11 @@ pub fn step_curve_panels(
 /// A labelled point of a scatter plot.
 #[derive(Debug, Clone)]
 pub struct LabelledPoint {
+    /// The text drawn beside it.
     pub label: String,
+    /// Its x.
     pub x: f64,
+    /// Its y.
     pub y: f64,
 }
 

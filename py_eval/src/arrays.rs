@@ -36,8 +36,11 @@ pub const STEP_MICROS: i64 = 100_000;
 /// The values of one field.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Column {
+    /// float32 values.
     F32(Vec<f32>),
+    /// int32 values.
     I32(Vec<i32>),
+    /// bool values.
     Bool(Vec<bool>),
 }
 
@@ -69,15 +72,20 @@ impl Column {
 /// One Waymax field: its dotted name (`log_trajectory.x`), shape (batch first) and values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field {
+    /// Waymax's dotted name.
     pub name: &'static str,
+    /// Its shape, batch first.
     pub shape: Vec<usize>,
+    /// Its values, C order.
     pub data: Column,
 }
 
 /// Every field of a batch, in the order of the module table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateArrays {
+    /// Scenes in the batch.
     pub batch: usize,
+    /// The fields.
     pub fields: Vec<Field>,
 }
 

@@ -16,16 +16,25 @@ pub enum PyEvalError {
         venv.display()
     )]
     Venv {
+        /// The venv.
         venv: PathBuf,
+        /// The site-packages folder looked for (`lib/pythonX.Y/site-packages`).
         wanted: String,
+        /// The Python versions the venv has.
         found: String,
+        /// The embedded interpreter's version.
         embedded: String,
     },
     /// The interpreter was already started with another venv in this process.
     #[error(
         "the embedded interpreter already runs with {started}; it cannot switch to {wanted} in the same process"
     )]
-    AlreadyStarted { started: String, wanted: String },
+    AlreadyStarted {
+        /// The venv it runs with.
+        started: String,
+        /// The venv asked for.
+        wanted: String,
+    },
     /// Waymax (or JAX) cannot be imported.
     #[error(
         "the Waymax backend needs the real Waymax, which is not importable from {place}: {reason}\n\
@@ -36,29 +45,47 @@ pub enum PyEvalError {
          the venv with --python VENV or PY_EVAL_PYTHON. The native backend (--backend native) is \
          the default and needs no Python packages; see docs/waymax-backend.md."
     )]
-    MissingWaymax { place: String, reason: String },
+    MissingWaymax {
+        /// The interpreter or venv looked in.
+        place: String,
+        /// The import error.
+        reason: String,
+    },
     /// A Python exception, with the Python traceback.
     #[error("{context}: {message}\n{traceback}")]
     Python {
+        /// What the bridge was doing.
         context: String,
+        /// The exception.
         message: String,
+        /// Its formatted traceback.
         traceback: String,
     },
     /// Scenes of one batch whose arrays cannot be stacked, or a value that does not fit
     /// Waymax's dtype.
     #[error("scenario {scenario_id}: {field}: {reason}")]
     Array {
+        /// The scene at fault.
         scenario_id: String,
+        /// The field (or size) at fault.
         field: String,
+        /// What is wrong.
         reason: String,
     },
     /// What Python returned does not have the expected shape or type.
     #[error("py_eval returned {what}: {reason}")]
-    Returned { what: String, reason: String },
+    Returned {
+        /// The returned item.
+        what: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// Sim agents the Waymax backend does not run.
     #[error("--sim-agents {asked} on the Waymax backend: {reason}; use --backend native for it")]
     SimAgents {
+        /// The sim agents asked for.
         asked: &'static str,
+        /// Why they do not run here.
         reason: &'static str,
     },
     /// A rollout that cannot go on (past the log's end, a policy giving the wrong number

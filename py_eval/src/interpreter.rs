@@ -74,19 +74,26 @@ impl PythonChoice {
 /// Version and file of one imported package, or why it did not import.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct PackageInfo {
+    /// Its `__version__`.
     pub version: Option<String>,
+    /// Its `__file__`.
     pub file: Option<String>,
+    /// Why it did not import.
     pub error: Option<String>,
 }
 
 /// What the embedded interpreter is and which packages it sees.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InterpreterReport {
+    /// `sys.version`.
     pub python_version: String,
+    /// `sys.prefix`.
     pub prefix: String,
+    /// `sys.base_prefix`.
     pub base_prefix: String,
     /// The libpython the process loaded (from /proc/self/maps).
     pub libpython: Option<String>,
+    /// The venv chosen, and by what.
     pub choice: PythonChoice,
     /// The venv site-packages folders put first on `sys.path`.
     pub site_packages: Vec<String>,
@@ -130,6 +137,7 @@ impl InterpreterReport {
 
 /// The started interpreter (one per process).
 pub struct Bridge {
+    /// What the interpreter is and sees.
     pub report: InterpreterReport,
     key: String,
 }

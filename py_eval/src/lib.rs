@@ -11,6 +11,8 @@
 //! [`backend::WaymaxBackend`] implements eval's [`eval::StepBackend`] on the Python half
 //! (`py_eval/python/py_eval`: state building, jitted batched steps, metrics).
 
+#![warn(missing_docs)]
+
 pub mod arrays;
 pub mod backend;
 pub mod error;
