@@ -26,7 +26,6 @@ pub fn build_intersection(rng: &mut ChaCha8Rng) -> RoadMap {
     let half = n as f64 * w;
     let h = half + fillet;
     let cw0 = h + 0.5;
-    let cw_mid = cw0 + CROSSWALK_M / 2.0;
     let stop = cw0 + CROSSWALK_M + 1.0;
     let kind = LaneKind::Road {
         lane_type: LANE_SURFACE_STREET,
@@ -162,7 +161,24 @@ pub fn build_intersection(rng: &mut ChaCha8Rng) -> RoadMap {
         );
         map.add_edge(&[path.sample(SAMPLE_SPACING_M)], EDGE_BOUNDARY);
     }
-    // Crosswalks, sidewalks and pedestrian crossings.
+    add_walkways(&mut map, &at, half, cw0, stop, &inbound, &outbound);
+    map.signals = Some(signal_plan(rng));
+    map
+}
+
+/// Crosswalks across every arm, sidewalks along both sides and the pedestrian crossings
+/// that join them, and each arm's corridor.
+fn add_walkways(
+    map: &mut RoadMap,
+    at: &dyn Fn(usize, f64, f64, f64) -> Pose,
+    half: f64,
+    cw0: f64,
+    stop: f64,
+    inbound: &[Vec<usize>],
+    outbound: &[Vec<usize>],
+) {
+    let cw_mid = cw0 + CROSSWALK_M / 2.0;
+    let arm_len = ARM_M - stop;
     let near = half + 2.0;
     let far = half + 3.0;
     let mut inward = [[0usize; 2]; 4];
@@ -205,7 +221,10 @@ pub fn build_intersection(rng: &mut ChaCha8Rng) -> RoadMap {
             urban: true,
         });
     }
-    // Split phasing over the four approaches, then a pedestrian scramble.
+}
+
+/// Split phasing over the four approaches, then a pedestrian scramble, at a random offset.
+fn signal_plan(rng: &mut ChaCha8Rng) -> SignalPlan {
     let first = rng.gen_range(0..4);
     let mut phases: Vec<Phase> = (0..4)
         .map(|j| Phase {
@@ -226,6 +245,5 @@ pub fn build_intersection(rng: &mut ChaCha8Rng) -> RoadMap {
         offset_s: 0.0,
     };
     plan.offset_s = rng.gen_range(0.0..plan.cycle_s());
-    map.signals = Some(plan);
-    map
+    plan
 }

@@ -138,42 +138,58 @@ pub fn build_merge(rng: &mut ChaCha8Rng) -> RoadMap {
     map.lanes[accel].left.push(right_a);
     map.lanes[accel].mandatory_merge_before = Some(accel_len);
 
-    // Road lines.
-    let mut lines = Vec::new();
-    for i in 1..n {
-        let p = Path::new(
-            frame(0.0, -(i as f64) * w, 0.0),
-            vec![Prim::Line { len: total }],
-        );
-        lines.push(map.add_line(&p, LINE_BROKEN_SINGLE_WHITE));
-    }
-    let accel_line = map.add_line(
-        &Path::new(
-            frame(x_accel0, -(n as f64) * w, 0.0),
-            vec![Prim::Line { len: accel_len }],
-        ),
-        LINE_BROKEN_SINGLE_WHITE,
-    );
-    for (i, &l) in all_main.iter().enumerate() {
-        if i > 0 {
-            map.lanes[l].left_boundary = Some((lines[i - 1], LINE_BROKEN_SINGLE_WHITE));
-        }
-        if i + 1 < n {
-            map.lanes[l].right_boundary = Some((lines[i], LINE_BROKEN_SINGLE_WHITE));
-        }
-    }
-    map.lanes[right_b].left_boundary = Some((lines[n - 2], LINE_BROKEN_SINGLE_WHITE));
-    map.lanes[accel].left_boundary = Some((accel_line, LINE_BROKEN_SINGLE_WHITE));
+    let g = Geometry {
+        origin,
+        n,
+        w,
+        total,
+        x_taper_end,
+    };
+    add_lines(&mut map, &g, x_accel0, accel_len, &all_main, right_b, accel);
+    add_edges(&mut map, &g, &ramp_path, &accel_path);
+    map
+}
 
-    // Road edges. Median on the left, running backwards so the road lies on its left.
+/// The main road's frame and sizes, as the edges need them.
+struct Geometry {
+    origin: Pose,
+    /// Main lanes.
+    n: usize,
+    /// Lane width (m).
+    w: f64,
+    /// Road length (m).
+    total: f64,
+    /// Where the taper ends (m along the road).
+    x_taper_end: f64,
+}
+
+impl Geometry {
+    /// The pose `x` along and `y` left of the origin, heading `h` relative to it.
+    fn frame(&self, x: f64, y: f64, h: f64) -> Pose {
+        let (px, py) = self.origin.offset(x, y);
+        Pose::new(px, py, self.origin.h + h)
+    }
+}
+
+/// The road edges: the median on the left (running backwards so the road lies on its
+/// left), the outer edge along the ramp, the acceleration lane and the main road beyond
+/// the taper, and the gore between the main road and the ramp.
+fn add_edges(map: &mut RoadMap, g: &Geometry, ramp_path: &Path, accel_path: &Path) {
+    let Geometry {
+        origin,
+        n,
+        w,
+        total,
+        x_taper_end,
+    } = *g;
     let median = Path::new(
-        frame(total, 0.0, std::f64::consts::PI),
+        g.frame(total, 0.0, std::f64::consts::PI),
         vec![Prim::Line { len: total }],
     );
     map.add_edge(&[median.sample(SAMPLE_SPACING_M)], EDGE_MEDIAN);
     // Outer edge: ramp right side → accel lane right side → taper → main right edge downstream.
     let main_right_downstream = Path::new(
-        frame(x_taper_end, -(n as f64) * w, 0.0),
+        g.frame(x_taper_end, -(n as f64) * w, 0.0),
         vec![Prim::Line {
             len: total - x_taper_end,
         }],
@@ -209,7 +225,7 @@ pub fn build_merge(rng: &mut ChaCha8Rng) -> RoadMap {
         origin.h.cos() * dx + origin.h.sin() * dy
     };
     let main_right_upstream = Path::new(
-        frame(0.0, y_main_edge, 0.0),
+        g.frame(0.0, y_main_edge, 0.0),
         vec![Prim::Line { len: nose_x }],
     );
     map.add_edge(
@@ -219,5 +235,43 @@ pub fn build_merge(rng: &mut ChaCha8Rng) -> RoadMap {
         ],
         EDGE_BOUNDARY,
     );
-    map
+}
+
+/// The broken lane lines between the main lanes and beside the acceleration lane, set as
+/// the lanes' boundaries.
+fn add_lines(
+    map: &mut RoadMap,
+    g: &Geometry,
+    x_accel0: f64,
+    accel_len: f64,
+    all_main: &[usize],
+    right_b: usize,
+    accel: usize,
+) {
+    let (n, w, total) = (g.n, g.w, g.total);
+    let mut lines = Vec::new();
+    for i in 1..n {
+        let p = Path::new(
+            g.frame(0.0, -(i as f64) * w, 0.0),
+            vec![Prim::Line { len: total }],
+        );
+        lines.push(map.add_line(&p, LINE_BROKEN_SINGLE_WHITE));
+    }
+    let accel_line = map.add_line(
+        &Path::new(
+            g.frame(x_accel0, -(n as f64) * w, 0.0),
+            vec![Prim::Line { len: accel_len }],
+        ),
+        LINE_BROKEN_SINGLE_WHITE,
+    );
+    for (i, &l) in all_main.iter().enumerate() {
+        if i > 0 {
+            map.lanes[l].left_boundary = Some((lines[i - 1], LINE_BROKEN_SINGLE_WHITE));
+        }
+        if i + 1 < n {
+            map.lanes[l].right_boundary = Some((lines[i], LINE_BROKEN_SINGLE_WHITE));
+        }
+    }
+    map.lanes[right_b].left_boundary = Some((lines[n - 2], LINE_BROKEN_SINGLE_WHITE));
+    map.lanes[accel].left_boundary = Some((accel_line, LINE_BROKEN_SINGLE_WHITE));
 }
