@@ -3,9 +3,9 @@
 #   orchestrator schedule-study --preset study-cpu --plan configs/schedule-study-2.yaml --out results/schedule-study-2
 # Each variant is a patch of the preset's train section (3,200 updates, BC ramp over 1,280).
 # `steps-3200` is the preset's own schedule: its runs are results/study-cpu's training, not
-# trained again. The two others change one value each; plain CQL is left out (the question
-# is how the BC agents settle) and five seeds of four agents keep the study inside a session.
-agents: [CQL+BC, CQL-HS, CQL-E, CQL-AR]
+# trained again. The two others change one value each, for plain CQL, CQL+BC and one curated
+# agent per family, five seeds each.
+agents: [CQL, CQL+BC, CQL-HS, CQL-E, CQL-AR]
 seeds: 5
 variants:
   - name: steps-3200

@@ -1,4 +1,5 @@
 agents:
+- CQL
 - CQL+BC
 - CQL-HS
 - CQL-E
