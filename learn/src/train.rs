@@ -351,9 +351,11 @@ pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<O
         |e: features::FeaturesError| LearnError::Config(format!("sampling a batch: {e}"));
 
     for step in start..spec.cql.steps {
+        // The curves are written before the checkpoint: a kill between the two leaves curve
+        // rows past the checkpoint, which a resume drops and recomputes, never a gap.
         if inputs.stop.load(Ordering::SeqCst) {
-            agent.save(&files.checkpoint())?;
             write_curves(&files.curves(), &header, &lines)?;
+            agent.save(&files.checkpoint())?;
             return Ok(Outcome::Interrupted { at_step: step });
         }
         sampler.sample(ds, &mut host).map_err(sample_err)?;
@@ -394,15 +396,17 @@ pub fn train(dir: &Path, spec: &TrainSpec, inputs: &TrainInputs<'_>) -> Result<O
             ));
         }
         if (step + 1) % spec.checkpoint_every == 0 && !last {
-            agent.save(&files.checkpoint())?;
             write_curves(&files.curves(), &header, &lines)?;
+            agent.save(&files.checkpoint())?;
         }
         (inputs.progress)(step + 1);
     }
-    agent.save(&files.checkpoint())?;
-    agent.save(&files.final_weights())?;
+    // The final weights last: their presence marks the run finished (curves, figures and
+    // checkpoint all written).
     write_curves(&files.curves(), &header, &lines)?;
     plot_curves(&files)?;
+    agent.save(&files.checkpoint())?;
+    agent.save(&files.final_weights())?;
     Ok(Outcome::Finished)
 }
 
