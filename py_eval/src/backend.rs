@@ -182,6 +182,15 @@ fn write_back(
     Ok(())
 }
 
+/// What `py_eval.rollout` returned from `what` (`reset`, `step`), as the dict it must be.
+fn returned_dict<'py>(out: Bound<'py, PyAny>, what: &str) -> Result<Bound<'py, PyDict>> {
+    out.cast_into::<PyDict>()
+        .map_err(|e| PyEvalError::Returned {
+            what: what.into(),
+            reason: e.to_string(),
+        })
+}
+
 /// The timesteps `[B]` of a returned dict; they must all equal `expected`.
 fn check_timestep(d: &Bound<'_, PyDict>, batch: usize, expected: usize) -> Result<()> {
     let a = item::<i32>(d, "timestep", batch)?;
@@ -307,12 +316,7 @@ impl Session for WaymaxSession<'_> {
             let out = r
                 .call_method0("reset")
                 .map_err(|e| py_error(py, "Waymax reset", e))?;
-            let out = out
-                .cast_into::<PyDict>()
-                .map_err(|e| PyEvalError::Returned {
-                    what: "reset".into(),
-                    reason: e.to_string(),
-                })?;
+            let out = returned_dict(out, "reset")?;
             check_timestep(&out, batch, t0)?;
             write_back(&out, "trajectory.", &mut states, None)?;
             let initial = step_metrics(&out, self.metrics, t0, batch, n)?;
@@ -346,14 +350,6 @@ impl Session for WaymaxSession<'_> {
             }
             .into());
         }
-        if actions.len() != batch {
-            return Err(SimError::PolicyActions {
-                expected: batch,
-                got: actions.len(),
-                timestep: t,
-            }
-            .into());
-        }
         let flat: Vec<f32> = actions
             .iter()
             .flat_map(|a| {
@@ -371,12 +367,7 @@ impl Session for WaymaxSession<'_> {
                 .bind(py)
                 .call_method1("step", (arr,))
                 .map_err(|e| py_error(py, &format!("Waymax step {t} -> {}", t + 1), e))?;
-            let out = out
-                .cast_into::<PyDict>()
-                .map_err(|e| PyEvalError::Returned {
-                    what: "step".into(),
-                    reason: e.to_string(),
-                })?;
+            let out = returned_dict(out, "step")?;
             check_timestep(&out, batch, t + 1)?;
             write_back(&out, "", states, Some(t + 1))?;
             step_metrics(&out, metrics, t + 1, batch, n)

@@ -129,6 +129,19 @@ pub struct RoadMap {
 }
 
 impl RoadMap {
+    /// The acceleration lane of a merge map (the lane that must merge before its end).
+    pub fn acceleration_lane(&self) -> Option<usize> {
+        self.lanes
+            .iter()
+            .position(|l| l.mandatory_merge_before.is_some())
+    }
+
+    /// The lanes beside `lane`, left ones first.
+    pub fn neighbours(&self, lane: usize) -> Vec<usize> {
+        let l = &self.lanes[lane];
+        l.left.iter().chain(&l.right).copied().collect()
+    }
+
     pub fn new(family: Family, first_id: i64) -> Self {
         Self {
             family,

@@ -6,11 +6,17 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{agent, car_size, route_through, Draft, Reject, SdcStart, SDC};
-use crate::agents::{AgentKind, Idm, Route, Script};
+use crate::agents::{Agent, AgentKind, Idm, Route, Script};
 use crate::config::Event;
 use crate::geom::Path;
 use crate::map::LaneKind;
 use crate::world::extend_route;
+
+/// Adds the agent that carries the event and returns its index.
+fn carrier(agents: &mut Vec<Agent>, a: Agent) -> usize {
+    agents.push(a);
+    agents.len() - 1
+}
 
 /// Stages `event` around the SDC and returns the index of the agent that carries it
 /// (`None` for a mundane scenario).
@@ -67,9 +73,7 @@ fn lead_hard_brake(d: &mut Draft, sdc: &SdcStart, rng: &mut ChaCha8Rng) -> Resul
         },
     };
     reserved.add_route(sdc_route, sdc_s, s + 40.0);
-    let event_agent = agents.len();
-    agents.push(lead);
-    Ok(event_agent)
+    Ok(carrier(agents, lead))
 }
 
 /// A slower car from the adjacent lane (cut-in) or the acceleration lane (merge
@@ -87,13 +91,9 @@ fn cut_in(
     } = d;
     let (sdc_lane, sdc_route, sdc_s, sdc_v) = (sdc.lane, &sdc.route, sdc.s, sdc.v);
     let target_lane = if event == Event::MergeConflict {
-        map.lanes
-            .iter()
-            .position(|l| l.mandatory_merge_before.is_some())
-            .ok_or("no acceleration lane")?
+        map.acceleration_lane().ok_or("no acceleration lane")?
     } else {
-        let l = &map.lanes[sdc_lane];
-        let side: Vec<usize> = l.left.iter().chain(&l.right).copied().collect();
+        let side = map.neighbours(sdc_lane);
         side[rng.gen_range(0..side.len())]
     };
     let size = car_size(rng);
@@ -132,9 +132,7 @@ fn cut_in(
     if event == Event::MergeConflict {
         reserved.add(target_lane, 0.0, f64::INFINITY);
     }
-    let event_agent = agents.len();
-    agents.push(cutter);
-    Ok(event_agent)
+    Ok(carrier(agents, cutter))
 }
 
 /// A stopped car in the SDC's lane, hidden by a lead that cuts out late into a
@@ -146,8 +144,7 @@ fn stalled_vehicle(d: &mut Draft, sdc: &SdcStart, rng: &mut ChaCha8Rng) -> Resul
         reserved,
     } = d;
     let (sdc_lane, sdc_route, sdc_s, sdc_v) = (sdc.lane, &sdc.route, sdc.s, sdc.v);
-    let l = &map.lanes[sdc_lane];
-    let side: Vec<usize> = l.left.iter().chain(&l.right).copied().collect();
+    let side = map.neighbours(sdc_lane);
     let escape = side[rng.gen_range(0..side.len())];
     let d_stalled = sdc_v * rng.gen_range(5.5..8.0) + 40.0;
     let s_st = sdc_s + d_stalled;
@@ -197,8 +194,7 @@ fn stalled_vehicle(d: &mut Draft, sdc: &SdcStart, rng: &mut ChaCha8Rng) -> Resul
         duration_s: duration,
     };
     agents.push(stalled);
-    let event_agent = agents.len();
-    agents.push(lead);
+    let event_agent = carrier(agents, lead);
     reserved.add_route(sdc_route, sdc_s, f64::INFINITY);
     let (p0, _) = sdc_route.eval(map, sdc_s - 60.0);
     let (p1, _) = sdc_route.eval(map, s_st + 60.0);
@@ -282,9 +278,7 @@ fn pedestrian_step_out(
     };
     let sdc_to_cross = sdc_route.project(map, rp.x, rp.y, sdc_s, sdc_s + 200.0).0;
     reserved.add_route(sdc_route, sdc_s, sdc_to_cross + 40.0);
-    let event_agent = agents.len();
-    agents.push(ped);
-    Ok(event_agent)
+    Ok(carrier(agents, ped))
 }
 
 /// A cross-street car, timed to reach the conflict point with the SDC, runs its red light.
@@ -353,7 +347,5 @@ fn red_light_runner(d: &mut Draft, sdc: &SdcStart, rng: &mut ChaCha8Rng) -> Resu
     };
     reserved.add(r_lane, s_r0 - 40.0, f64::INFINITY);
     reserved.add_route(sdc_route, sdc_s, f64::INFINITY);
-    let event_agent = agents.len();
-    agents.push(runner);
-    Ok(event_agent)
+    Ok(carrier(agents, runner))
 }

@@ -410,9 +410,7 @@ fn place_sdc(
     } else if event == Event::MergeConflict {
         // The merger will start 10–60 m into the acceleration lane, about 25–45 m ahead.
         let accel = map
-            .lanes
-            .iter()
-            .position(|l| l.mandatory_merge_before.is_some())
+            .acceleration_lane()
             .ok_or("merge map without an acceleration lane")?;
         let a0 = map.lanes[accel].path.start();
         let (s_a0, _) = map.lanes[sdc_lane].path.project(a0.x, a0.y);
