@@ -341,8 +341,16 @@ pub fn preset(name: &str) -> anyhow::Result<SuiteConfig> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// The message `text` is refused with when parsed as a `T`.
+    pub(crate) fn parse_error<T: serde::de::DeserializeOwned>(text: &str) -> String {
+        yaml_serde::from_str::<T>(text)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    }
 
     fn tiny() -> SuiteConfig {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/suite-tiny.yaml");
@@ -394,10 +402,7 @@ mod tests {
         // Line 45 of suite-tiny.yaml becomes `  devise: cpu` (the train section).
         let text = tiny_yaml_with("  device: auto\n", "  device: auto\n  devise: cpu\n");
         assert_eq!(text.lines().nth(44), Some("  devise: cpu"));
-        let err = yaml_serde::from_str::<SuiteConfig>(&text)
-            .map(|_| ())
-            .unwrap_err()
-            .to_string();
+        let err = parse_error::<SuiteConfig>(&text);
         assert!(err.contains("unknown field `devise`"), "{err}");
         assert!(err.contains("line 45 column 3"), "{err}");
         let synth =
@@ -448,10 +453,7 @@ mod tests {
             ),
         ] {
             let text = tiny_yaml_with(from, to);
-            let err = yaml_serde::from_str::<SuiteConfig>(&text)
-                .map(|_| ())
-                .unwrap_err()
-                .to_string();
+            let err = parse_error::<SuiteConfig>(&text);
             for name in allowed {
                 assert!(err.contains(name), "{to}: `{name}` not in {err}");
             }
@@ -467,10 +469,7 @@ mod tests {
         assert!(!a.compared.iter().any(|x| x == "CQL" || x == "CQL+BC"));
         // An unknown baseline is refused where the config is read.
         let text = tiny_yaml_with("", "analysis: { baseline: CQL+B }");
-        let err = yaml_serde::from_str::<SuiteConfig>(&text)
-            .map(|_| ())
-            .unwrap_err()
-            .to_string();
+        let err = parse_error::<SuiteConfig>(&text);
         assert!(
             err.contains("unknown agent `CQL+B`") && err.contains("CQL-ARS"),
             "{err}"

@@ -79,9 +79,20 @@ fn schedule_cmd(args: &cli::ScheduleStudyArgs) -> anyhow::Result<ExitCode> {
 /// The config and run-suite's folders of a pipeline command.
 fn suite_of(args: &cli::SuiteArgs) -> anyhow::Result<(config::SuiteConfig, suite::SuitePaths)> {
     let cfg = load_config(args)?;
-    let mut paths = suite::default_paths(&cfg.name, args.data.clone(), args.work_dir.clone(), None);
-    paths.skip_corrupt = args.skip_corrupt;
+    let paths = suite_paths(&cfg.name, args, None);
     Ok((cfg, paths))
+}
+
+/// run-suite's folders for suite `name` from the pipeline flags (`--data`, `--work-dir`,
+/// `--skip-corrupt`), results in `results` (default results/<name>).
+fn suite_paths(
+    name: &str,
+    args: &cli::SuiteArgs,
+    results: Option<std::path::PathBuf>,
+) -> suite::SuitePaths {
+    let mut paths = suite::default_paths(name, args.data.clone(), args.work_dir.clone(), results);
+    paths.skip_corrupt = args.skip_corrupt;
+    paths
 }
 
 fn featurize_cmd(args: &cli::SuiteArgs) -> anyhow::Result<ExitCode> {
@@ -226,14 +237,8 @@ fn run_suite(args: &cli::RunSuiteArgs) -> anyhow::Result<ExitCode> {
         cfg.eval.backend = b;
     }
     cfg.validate()?;
-    let mut paths = suite::default_paths(
-        &cfg.name,
-        args.suite.data.clone(),
-        args.suite.work_dir.clone(),
-        args.results_dir.clone(),
-    );
+    let mut paths = suite_paths(&cfg.name, &args.suite, args.results_dir.clone());
     paths.python = args.backend.python.clone();
-    paths.skip_corrupt = args.suite.skip_corrupt;
     suite::run(&cfg, &paths)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -306,11 +306,9 @@ mod tests {
             let plan = StudyPlan::from_file(&configs.join(name)).unwrap();
             assert!(plan.agents.contains(&Agent::CqlBc), "{name}");
         }
-        let err =
-            yaml_serde::from_str::<StudyPlan>("agents: [CQL-H, CQL-Q]\nseeds: 1\nvariants: []")
-                .map(|_| ())
-                .unwrap_err()
-                .to_string();
+        let err = crate::config::tests::parse_error::<StudyPlan>(
+            "agents: [CQL-H, CQL-Q]\nseeds: 1\nvariants: []",
+        );
         assert!(
             err.contains("unknown agent `CQL-Q`") && err.contains("CQL-ARS"),
             "{err}"

@@ -116,6 +116,15 @@ pub struct SkippedRecord {
     pub ends_file: bool,
 }
 
+/// Skip-corrupt reading, or the strict default.
+fn read_options(skip_corrupt: bool) -> ReadOptions {
+    if skip_corrupt {
+        ReadOptions::skip_corrupt()
+    } else {
+        ReadOptions::default()
+    }
+}
+
 /// Scenario ids in the input files, and the split.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Index {
@@ -145,12 +154,7 @@ impl Index {
         seed: u64,
         skip_corrupt: bool,
     ) -> anyhow::Result<Self> {
-        let opts = if skip_corrupt {
-            ReadOptions::skip_corrupt()
-        } else {
-            ReadOptions::default()
-        };
-        let (ids, skipped) = scenario_ids(files, opts)?;
+        let (ids, skipped) = scenario_ids(files, read_options(skip_corrupt))?;
         let mut index = Self::from_ids(files, ids.into_keys().collect(), split, seed)?;
         index.skipped = skipped;
         Ok(index)
@@ -159,11 +163,7 @@ impl Index {
     /// How every later stage reads the index's files: past the records the index skipped,
     /// strictly when it skipped none.
     pub fn read_options(&self) -> ReadOptions {
-        if self.skipped.is_empty() {
-            ReadOptions::default()
-        } else {
-            ReadOptions::skip_corrupt()
-        }
+        read_options(!self.skipped.is_empty())
     }
 
     /// The split of sorted, distinct `ids`: round(eval_fraction · n) evaluation ids (at least
