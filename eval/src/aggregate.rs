@@ -33,6 +33,7 @@ impl Default for BootstrapConfig {
 /// Which seed a row summarises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum SeedLabel {
+    /// One training seed of the agent.
     Seed(u64),
     /// All seeds: the mean over seeds.
     All,
@@ -69,7 +70,9 @@ impl IntervalKind {
 /// A confidence interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interval {
+    /// Lower end, in the metric's unit (percent for rates).
     pub lo: f64,
+    /// Upper end, in the metric's unit (percent for rates).
     pub hi: f64,
 }
 
@@ -85,6 +88,7 @@ impl Interval {
 pub struct MetricSummary {
     /// The point estimate, `None` when undefined.
     pub value: Option<f64>,
+    /// Its interval at the bootstrap's level (see [`IntervalKind`]), `None` when undefined.
     pub interval: Option<Interval>,
     /// Seeds whose own estimate is defined (1 or 0 in a seed row).
     pub seeds: usize,
@@ -93,18 +97,23 @@ pub struct MetricSummary {
 /// One row of `table.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AggregateRow {
+    /// The agent or reference driver (`Expert (log)`, …) the row summarises.
     pub agent: String,
+    /// The metric protocol the row follows.
     pub protocol: Protocol,
+    /// The seed summarised, or `all`.
     pub seed: SeedLabel,
     /// The stratum (`all`, or `total` / a stratum name when the evaluation is stratified).
     pub stratum: String,
     /// Episodes summarised (failed ones included).
     pub episodes: usize,
+    /// Failed episodes among `episodes` (setup or policy failures).
     pub failures: usize,
     /// Successful episodes: the count the study protocol's conditional means are over.
     pub successes: usize,
     /// Seeds summarised (1 for a seed row).
     pub seeds: usize,
+    /// How the row's intervals were formed.
     pub interval_kind: IntervalKind,
     /// Indexed by [`Outcome::index`]: the nine metrics, then the at-fault collision rate.
     pub outcomes: [MetricSummary; 10],

@@ -10,9 +10,13 @@ use crate::outcome::Outcome;
 /// Rates (% of episodes) and mean progression (m) of one driver's episodes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoopSummary {
+    /// Episodes of the protocol summarised.
     pub episodes: usize,
+    /// Collision rate, % of episodes (NaN without episodes).
     pub collision_pct: f64,
+    /// Off-road rate, % of episodes (NaN without episodes).
     pub offroad_pct: f64,
+    /// Success rate, % of episodes (NaN without episodes).
     pub success_pct: f64,
     /// NaN when no episode has a progression.
     pub progression_m: f64,

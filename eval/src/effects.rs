@@ -115,6 +115,7 @@ pub enum Verdict {
 }
 
 impl Verdict {
+    /// The name written in `effects.csv`'s `verdict` column.
     pub fn name(self) -> &'static str {
         match self {
             Self::Better => "better",

@@ -73,6 +73,7 @@ impl SimAgentsChoice {
 /// What an evaluation runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EvalConfig {
+    /// How the objects other than the SDC move.
     pub sim_agents: SimAgentsChoice,
     /// The agent's training seed: a label copied into every record (0 for references).
     pub seed: u64,
@@ -101,13 +102,18 @@ impl Default for EvalConfig {
 /// parts on other machines merge into exactly the records of one run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeRecord {
+    /// The WOMD scenario id.
     pub scenario_id: String,
+    /// The driver's name ([`SdcDriver::name`]).
     pub agent: String,
+    /// The agent's training seed ([`EvalConfig::seed`]; 0 for references).
     pub seed: u64,
+    /// The protocol `values` follow.
     pub protocol: Protocol,
     /// The nine metrics; flags 0/1. A failed episode has success 0; one that failed
     /// before simulating has every other metric undefined.
     pub values: MetricValues,
+    /// Why and when the episode failed; `None` for a clean episode.
     pub failure: Option<Failure>,
     /// Whether the SDC is at fault for its first collision under this protocol
     /// ([`metrics::attribution`]); `None` without a collision or when the episode failed
@@ -143,15 +149,23 @@ impl EpisodeRecord {
 /// A kept rollout: everything the rollout logs and filmstrips draw.
 #[derive(Debug, Clone)]
 pub struct Rollout {
+    /// The WOMD scenario id.
     pub scenario_id: String,
+    /// The driver's name ([`SdcDriver::name`]).
     pub agent: String,
+    /// The agent's training seed ([`EvalConfig::seed`]).
     pub seed: u64,
+    /// The converted simulator scene (padded objects, roadgraph, signals, log).
     pub scene: Arc<Scene>,
     /// The simulated trajectory `[N, 91]`.
     pub sim: Trajectory,
+    /// The scenario's map as the metrics and drawings read it.
     pub map: Arc<MapInfo>,
+    /// The episode's `waymax` protocol result, per-step flags included.
     pub waymax: ProtocolResult,
+    /// The episode's `study` protocol result, per-step flags included.
     pub study: ProtocolResult,
+    /// Why and when the episode failed; `None` for a clean episode.
     pub failure: Option<Failure>,
 }
 

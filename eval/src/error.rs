@@ -8,22 +8,33 @@ use thiserror::Error;
 /// single episodes are not errors: they are recorded in the episode's record.
 #[derive(Debug, Error)]
 pub enum EvalError {
+    /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file or directory.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
     /// A CSV file (the published table, a results table) that does not parse.
     #[error("{}: line {line}: {reason}", path.display())]
     Csv {
+        /// The file.
         path: PathBuf,
+        /// 1-based line number.
         line: usize,
+        /// What does not parse.
         reason: String,
     },
     /// Writing an MCAP rollout log failed.
     #[error("{}: mcap: {reason}", path.display())]
-    Mcap { path: PathBuf, reason: String },
+    Mcap {
+        /// The log file.
+        path: PathBuf,
+        /// What failed.
+        reason: String,
+    },
     /// Drawing a figure failed.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
@@ -33,7 +44,9 @@ pub enum EvalError {
     /// A stepping backend failed on a batch (for an embedded simulator, with its traceback).
     #[error("{backend} backend: {source}")]
     Backend {
+        /// The backend's name.
         backend: String,
+        /// The backend's error.
         #[source]
         source: crate::backend::BackendError,
     },

@@ -154,7 +154,9 @@ pub fn forest_plot(path: &Path, title: &str, x_label: &str, rows: &[ForestRow]) 
 /// One agent's runs: the metric of each run (e.g. per-seed collision rate, %).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProfileCurve {
+    /// The agent's name.
     pub agent: String,
+    /// One value per run; non-finite values are not counted as runs.
     pub values: Vec<f64>,
 }
 
@@ -182,7 +184,9 @@ impl Default for BandConfig {
 /// A pointwise band around a profile: `lo[i]..hi[i]` at `xs[i]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProfileBand {
+    /// Lower end of the band at each x (a fraction in [0, 1]).
     pub lo: Vec<f64>,
+    /// Upper end of the band at each x (a fraction in [0, 1]).
     pub hi: Vec<f64>,
 }
 

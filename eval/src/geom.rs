@@ -1,24 +1,12 @@
 //! Small 2-D geometry in f64 shared by the metric protocols: angle wrapping,
 //! point-to-segment distances and projections onto polylines.
 
+pub use sim::geometry::point_segment;
 pub use sim::geometry::wrap_angle as wrap;
 
 /// Euclidean distance between two points.
 pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
-/// The closest point of segment `a`–`b` to `p`: (distance, fraction along the segment in [0, 1]).
-pub fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let len2 = d[0] * d[0] + d[1] * d[1];
-    let u = if len2 > 0.0 {
-        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let q = [a[0] + u * d[0], a[1] + u * d[1]];
-    (dist(p, q), u)
 }
 
 /// The projection of a point onto a polyline.

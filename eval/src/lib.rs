@@ -11,6 +11,8 @@
 //! Flow: [`episode::evaluate`] → [`aggregate::aggregate`] → [`table::write_table`] /
 //! [`table::compare`] → [`report::write_report`].
 
+#![warn(missing_docs)]
+
 pub mod aggregate;
 pub mod backend;
 pub mod closed_loop;

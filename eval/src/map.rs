@@ -13,6 +13,7 @@ pub struct Polyline {
     pub id: i64,
     /// Waymax `MapElementIds` type (1–3 lane centres, 6–13 road lines, 15–16 road edges, …).
     pub kind: i32,
+    /// Vertices (x, y) in metres, in the scenario's world frame.
     pub points: Vec<[f64; 2]>,
 }
 
@@ -30,6 +31,7 @@ impl Polyline {
 /// The static map of one scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapInfo {
+    /// Every map feature of the scenario, in its order.
     pub polylines: Vec<Polyline>,
     /// Lane id → index into `polylines` (first occurrence wins).
     pub lane_index: HashMap<i64, usize>,

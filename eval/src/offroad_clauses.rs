@@ -12,9 +12,11 @@ use crate::EpisodeRecord;
 /// One agent's clause counts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClauseRow {
+    /// The agent's name.
     pub agent: String,
     /// Study-protocol episodes with a clause record (simulated ones).
     pub episodes: usize,
+    /// Of those, episodes the study protocol flags off-road.
     pub offroad: usize,
     /// Episodes in which each clause fired, in [`OffroadClauses::NAMES`] order.
     pub fired: [usize; 3],

@@ -41,13 +41,17 @@ pub const LOG_DIVERGENCE_TOL_M: f64 = POSE_TOL_M;
 /// The differences at one step of one episode.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StepDiff {
+    /// The scenario compared.
     pub scenario_id: String,
+    /// The step (10, the reset step, then 11..=90).
     pub timestep: usize,
     /// ‖xy_a − xy_b‖ of the SDC (0 when it is invalid in both).
     pub sdc_pos_m: f64,
+    /// Absolute heading difference of the SDC (rad; 0 unless it is valid in both).
     pub sdc_yaw_rad: f64,
     /// Largest ‖xy_a − xy_b‖ over objects valid in both.
     pub max_pos_m: f64,
+    /// Largest absolute heading difference over objects valid in both (rad).
     pub max_yaw_rad: f64,
     /// ‖v_a − v_b‖ of the SDC's velocity vector (m/s).
     pub sdc_vel_mps: f64,
@@ -55,8 +59,11 @@ pub struct StepDiff {
     pub max_vel_mps: f64,
     /// Objects valid in one trajectory and not the other.
     pub valid_mismatch: usize,
+    /// Objects whose overlap metric (value, valid) differs.
     pub overlap_mismatch: usize,
+    /// Objects whose offroad metric (value, valid) differs.
     pub offroad_mismatch: usize,
+    /// Objects whose kinematic-infeasibility metric (value, valid) differs.
     pub kinematic_infeasibility_mismatch: usize,
     /// Objects whose log-divergence validity differs.
     pub log_divergence_valid_mismatch: usize,
@@ -69,8 +76,11 @@ pub struct StepDiff {
 /// The differences of one object over the compared steps of one episode.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObjectDiff {
+    /// The scenario compared.
     pub scenario_id: String,
+    /// The object's index in the scene.
     pub object: usize,
+    /// Whether the object is the SDC.
     pub is_sdc: bool,
     /// Whether each backend's sim agents control the object (None: the backend does not say).
     pub controlled: [Option<bool>; 2],
@@ -81,8 +91,11 @@ pub struct ObjectDiff {
     pub steps_valid: usize,
     /// Steps at which it is valid in one trajectory and not the other.
     pub valid_mismatch_steps: usize,
+    /// Largest position difference over the steps valid in both (m).
     pub max_pos_m: f64,
+    /// Largest absolute heading difference over the steps valid in both (rad).
     pub max_yaw_rad: f64,
+    /// Largest velocity-vector difference over the steps valid in both (m/s).
     pub max_vel_mps: f64,
     /// The first step whose pose or velocity difference is beyond tolerance, or whose
     /// validity differs.
@@ -106,6 +119,7 @@ impl ObjectDiff {
 /// One backend's timing on the parity episodes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Timing {
+    /// The backend's name.
     pub backend: String,
     /// `all` (the four Waymax metrics each step) or `none` (stepping only, as evaluation runs).
     pub metrics: String,
@@ -113,26 +127,42 @@ pub struct Timing {
     pub seconds: f64,
     /// Seconds spent compiling (JIT) in that rollout.
     pub compile_seconds: f64,
+    /// Scenario steps (episodes × 80) per second of `seconds`.
     pub scenario_steps_per_s: f64,
 }
 
 /// The verdict over every compared step.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParitySummary {
+    /// Episodes compared.
     pub episodes: usize,
+    /// Steps compared, over all episodes (81 per episode).
     pub steps: usize,
+    /// Largest SDC position difference over every step (m).
     pub max_sdc_pos_m: f64,
+    /// Largest SDC heading difference over every step (rad).
     pub max_sdc_yaw_rad: f64,
+    /// Largest position difference of any object valid in both (m).
     pub max_pos_m: f64,
+    /// Largest heading difference of any object valid in both (rad).
     pub max_yaw_rad: f64,
+    /// Largest SDC velocity difference over every step (m/s).
     pub max_sdc_vel_mps: f64,
+    /// Largest velocity difference of any object valid in both (m/s).
     pub max_vel_mps: f64,
+    /// Validity mismatches summed over objects and steps.
     pub valid_mismatches: usize,
+    /// Overlap-metric mismatches summed over objects and steps.
     pub overlap_mismatches: usize,
+    /// Offroad-metric mismatches summed over objects and steps.
     pub offroad_mismatches: usize,
+    /// Kinematic-infeasibility mismatches summed over objects and steps.
     pub kinematic_infeasibility_mismatches: usize,
+    /// Log-divergence validity mismatches summed over objects and steps.
     pub log_divergence_valid_mismatches: usize,
+    /// Largest log-divergence difference over every step (m).
     pub max_log_divergence_abs: f64,
+    /// Steps at which the SDC's overlap or offroad flag differs.
     pub sdc_flag_mismatch_steps: usize,
     /// Objects each backend's sim agents control, summed over the episodes (None: the
     /// backend does not say).
@@ -145,7 +175,9 @@ pub struct ParitySummary {
     /// Objects [`injected_while_controlled`] (left out of the verdict), and the largest
     /// pose and velocity differences among them.
     pub injected_controlled_objects: usize,
+    /// Largest position difference among the injected objects (m).
     pub injected_max_pos_m: f64,
+    /// Largest velocity difference among the injected objects (m/s).
     pub injected_max_vel_mps: f64,
     /// Poses within [`POSE_TOL_M`] / [`YAW_TOL_RAD`], log divergence within
     /// [`LOG_DIVERGENCE_TOL_M`], no validity, 0/1 metric or control mismatch.
@@ -155,13 +187,18 @@ pub struct ParitySummary {
 /// Everything [`run_parity`] finds.
 #[derive(Debug, Clone, Serialize)]
 pub struct ParityReport {
+    /// The two backends' names, in comparison order (a, b).
     pub backends: [String; 2],
+    /// The verdict and its maxima and counts.
     pub summary: ParitySummary,
+    /// Each backend's timing with all metrics, then stepping only (a, b, a, b).
     pub timings: Vec<Timing>,
     /// Scenarios that could not be set up (id, reason); they are not compared.
     pub skipped: Vec<(String, String)>,
+    /// Every step's differences (`parity_steps.csv`), not serialised in the JSON.
     #[serde(skip)]
     pub steps: Vec<StepDiff>,
+    /// Every object's differences (`parity_objects.csv`), not serialised in the JSON.
     #[serde(skip)]
     pub objects: Vec<ObjectDiff>,
 }

@@ -62,10 +62,13 @@ impl SdcDriver<'_> {
 /// The drivers that need no trained agent (`--driver`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ReferenceDriver {
+    /// [`SdcDriver::ExpertActions`].
     #[value(name = "expert_actions")]
     ExpertActions,
+    /// [`SdcDriver::ExpertLog`].
     #[value(name = "expert_log")]
     ExpertLog,
+    /// [`SdcDriver::ConstantVelocity`].
     #[value(name = "constant_velocity")]
     ConstantVelocity,
 }
@@ -80,6 +83,7 @@ impl ReferenceDriver {
         }
     }
 
+    /// The [`SdcDriver`] it names.
     pub fn driver<'a>(self) -> SdcDriver<'a> {
         match self {
             Self::ExpertActions => SdcDriver::ExpertActions,
@@ -92,7 +96,10 @@ impl ReferenceDriver {
 /// Why one episode failed, and at which step (None: before the first step).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Failure {
+    /// The simulation step at which the episode failed (featurization, policy call or action);
+    /// `None` when it failed before the first step (setup).
     pub step: Option<usize>,
+    /// What went wrong, in words.
     pub reason: String,
 }
 

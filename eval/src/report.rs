@@ -123,6 +123,7 @@ pub struct ReportParts {
     pub sections: Vec<(String, String)>,
     /// The closing section (findings).
     pub findings: String,
+    /// Figures as (caption, path relative to the report).
     pub figures: Vec<(String, String)>,
 }
 

@@ -43,6 +43,7 @@ pub struct AnalysisConfig {
     pub compared: Vec<String>,
     /// The primary endpoint and the protocol it is read under.
     pub primary: Outcome,
+    /// The protocol the primary endpoint is read under.
     pub primary_protocol: Protocol,
     /// Significance level of the tests.
     pub alpha: f64,
@@ -71,6 +72,7 @@ impl Default for AnalysisConfig {
 /// The episode outcomes of one protocol as a dense panel: agents × seeds × scenarios × outcomes.
 #[derive(Debug, Clone)]
 pub struct Panel {
+    /// The protocol of every record in the panel.
     pub protocol: Protocol,
     /// Agents in first-appearance order.
     pub agents: Vec<String>,
@@ -93,8 +95,11 @@ pub struct Panel {
 /// What an episode cell holds besides its outcomes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct CellFlags {
+    /// A record of the episode exists.
     pub present: bool,
+    /// The episode failed (setup or policy).
     pub failed: bool,
+    /// The episode counts as a success ([`EpisodeRecord::is_success`]).
     pub success: bool,
 }
 
@@ -299,7 +304,9 @@ struct Resample {
 /// A point estimate with its interval; `None` parts where undefined.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Estimate {
+    /// The point estimate (percent for rates).
     pub value: Option<f64>,
+    /// Its interval at the configured level.
     pub interval: Option<Interval>,
 }
 
@@ -320,9 +327,13 @@ pub struct Summary {
 /// A paired effect Δ = agent − baseline of one outcome in one slot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Effect {
+    /// The agent compared with the baseline.
     pub agent: String,
+    /// The outcome Δ is of.
     pub outcome: Outcome,
+    /// The strata slot: 0 = the prevalence-weighted total, k = stratum k − 1.
     pub slot: usize,
+    /// Δ with its hierarchical-bootstrap interval.
     pub delta: Estimate,
     /// Sign-flip p over the seeds both agents have (two-sided).
     pub p_sign_flip: Option<f64>,
@@ -339,13 +350,16 @@ pub struct Effect {
 /// Kendall's τ between the agents' ordering on the primary endpoint and a published one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RankAgreement {
+    /// The agents ranked: those of the published list the panel holds, in the list's order.
     pub agents: Vec<String>,
+    /// Kendall's τ-b with its bootstrap interval.
     pub tau: Estimate,
 }
 
 /// Everything the tables, effects and report of one protocol need.
 #[derive(Debug, Clone)]
 pub struct ProtocolAnalysis {
+    /// The episode outcomes analysed.
     pub panel: Panel,
     /// `summaries[agent][outcome][slot]`.
     pub summaries: Vec<Vec<Vec<Summary>>>,
@@ -481,6 +495,7 @@ impl Panel {
 /// A linear contrast Σ w_k · est[agent_k] of one outcome in one slot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Contrast {
+    /// Σ w·est with its hierarchical-bootstrap interval.
     pub estimate: Estimate,
     /// Sign-flip p over the seeds every agent of the contrast has.
     pub p_sign_flip: Option<f64>,
@@ -680,7 +695,9 @@ impl ProtocolAnalysis {
 /// Both protocols' analyses.
 #[derive(Debug, Clone)]
 pub struct Analysis {
+    /// The strata the slots follow.
     pub strata: Strata,
+    /// The settings the analysis ran with.
     pub config: AnalysisConfig,
     /// Waymax, then study.
     pub protocols: Vec<ProtocolAnalysis>,

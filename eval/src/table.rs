@@ -205,8 +205,11 @@ pub fn write_table(path: &Path, rows: &[AggregateRow]) -> Result<()> {
 /// One row of the published table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PublishedRow {
+    /// The agent's name.
     pub agent: String,
+    /// The agent's family (`baseline`, `heuristic`, …); empty without a `family` column.
     pub family: String,
+    /// The scoring scale (`timestep`, `scenario`); empty for baselines or without the column.
     pub scale: String,
     /// Indexed by [`Metric::index`].
     pub values: [Option<f64>; 9],
@@ -271,12 +274,19 @@ pub fn read_published(path: &Path) -> Result<Vec<PublishedRow>> {
 /// One cell of the comparison.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComparisonRow {
+    /// The agent compared.
     pub agent: String,
+    /// The protocol of our value (the published ones follow `study`).
     pub protocol: Protocol,
+    /// The metric compared.
     pub metric: Metric,
+    /// Our `all` row's estimate.
     pub ours: Option<f64>,
+    /// Lower end of our interval.
     pub ours_lo: Option<f64>,
+    /// Upper end of our interval.
     pub ours_hi: Option<f64>,
+    /// The published value.
     pub published: Option<f64>,
     /// ours − published.
     pub difference: Option<f64>,

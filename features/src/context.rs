@@ -32,6 +32,7 @@ pub struct SignalAt {
     pub lane_id: i64,
     /// Index of the controlled lane in [`SceneContext::lanes`], if the map has it.
     pub lane: Option<usize>,
+    /// The signal's state at this step.
     pub state: SignalState,
     /// Stop point (x, y).
     pub stop_point: [f64; 2],

@@ -5,8 +5,11 @@ pub use sim::geometry::wrap_angle as wrap;
 /// The SDC-centred frame at one step: x forward along the SDC heading, y to its left.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EgoFrame {
+    /// Origin x in world coordinates (m).
     pub x: f64,
+    /// Origin y in world coordinates (m).
     pub y: f64,
+    /// Heading of the frame's x axis in the world (rad).
     pub yaw: f64,
     cos: f64,
     sin: f64,
@@ -85,7 +88,9 @@ pub fn resample<const N: usize>(points: &[[f64; 2]]) -> [[f64; 2]; N] {
 /// Axis-aligned bounding box, for pruning nearest-polyline searches.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aabb {
+    /// Lower-left corner `[x, y]` (m).
     pub min: [f64; 2],
+    /// Upper-right corner `[x, y]` (m).
     pub max: [f64; 2],
 }
 

@@ -12,6 +12,8 @@
 //!   rewards and `done` flags.
 //! - [`store`] writes and opens the sharded store; [`sampler`] draws [`sampler::Batch`]es.
 
+#![warn(missing_docs)]
+
 pub mod actions;
 pub mod context;
 pub mod error;

@@ -20,11 +20,17 @@ pub const REWARD_COMPONENT_NAMES: [&str; NUM_REWARD_COMPONENTS] = [
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
+    /// Weight of progress: speed toward the last valid goal / `progress_speed_mps` (default 1).
     pub w_progress: f64,
+    /// Weight of Σ relu(1 − d/`safety_radius_m`)² over the other valid objects (default −1).
     pub w_safety: f64,
+    /// Weight of (a/`accel_norm_mps2`)², a the clipped acceleration action (default −0.1).
     pub w_accel: f64,
+    /// Weight of (j/`jerk_norm_mps3`)², j the logged jerk (default −0.2).
     pub w_jerk: f64,
+    /// Weight of (ego-frame y of the first valid goal point / `lane_norm_m`)² (default −0.5).
     pub w_lane: f64,
+    /// Weight of the red-light penalty, decaying with distance to the stop point (default −5).
     pub w_red_light: f64,
     /// Speed normaliser of progress (m/s).
     pub progress_speed_mps: f64,

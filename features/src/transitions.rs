@@ -31,15 +31,20 @@ pub struct TransitionData {
 /// One stored step: its observation and, if a transition starts here, the transition.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepRecord {
+    /// The step t.
     pub t: usize,
+    /// The observation at t.
     pub obs: Observation,
+    /// The transition from t to t+1, `None` when this step only ends one.
     pub transition: Option<TransitionData>,
 }
 
 /// All stored steps of one scenario, ascending in t.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioSteps {
+    /// Scenario id.
     pub scenario_id: String,
+    /// The stored steps, ascending in t.
     pub steps: Vec<StepRecord>,
 }
 

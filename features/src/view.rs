@@ -9,11 +9,15 @@ use womd::{ObjectType, Scenario};
 /// One object's state at one step, in world coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObjectState {
+    /// Box centre x (m).
     pub x: f64,
+    /// Box centre y (m).
     pub y: f64,
     /// Box heading (rad).
     pub yaw: f64,
+    /// Velocity x (m/s).
     pub vel_x: f64,
+    /// Velocity y (m/s).
     pub vel_y: f64,
     /// Box length (m): the per-object mean over valid steps (Waymax's convention).
     pub length: f64,

@@ -13,9 +13,11 @@ use tch::{Kind, Tensor};
 pub struct LossScaler {
     /// Whether losses are scaled at all (false on the CPU).
     pub active: bool,
+    /// Factor losses are multiplied by before `backward`: a power of two, 1 when inactive.
     pub scale: f64,
     /// Consecutive steps without an overflow since the scale last changed.
     pub good_steps: i64,
+    /// Clean steps after which the scale doubles (2,000).
     pub growth_interval: i64,
 }
 
@@ -24,6 +26,7 @@ const INITIAL_SCALE: f64 = 65_536.0;
 const GROWTH_INTERVAL: i64 = 2_000;
 
 impl LossScaler {
+    /// A scaler at PyTorch's initial scale 2^16 when `active`; an inert one (scale 1) otherwise.
     pub fn new(active: bool) -> Self {
         Self {
             active,

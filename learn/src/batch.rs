@@ -12,27 +12,38 @@ pub struct Obs {
     pub ego: Tensor,
     /// [B, NA, 10] and [B, NA]
     pub agents: Tensor,
+    /// [B, NA], 1.0 where the slot holds an agent.
     pub agents_mask: Tensor,
     /// [B, NL, 20] and [B, NL]
     pub map: Tensor,
+    /// [B, NL], 1.0 where the slot holds a lane.
     pub map_mask: Tensor,
     /// [B, 2]
     pub traffic_lights: Tensor,
     /// [B, NG, 2] and [B, NG]
     pub goal: Tensor,
+    /// [B, NG], 1.0 where the goal point is logged.
     pub goal_mask: Tensor,
 }
 
 /// Host-side observation arrays, row-major, one state after another.
 #[derive(Debug, Clone, Copy)]
 pub struct ObsSlices<'a> {
+    /// B × 1 values: the SDC speed.
     pub ego: &'a [f32],
+    /// B × NA × `agent_dim` values: the agent tokens.
     pub agents: &'a [f32],
+    /// B × NA values, 1.0 for valid agent tokens.
     pub agents_mask: &'a [f32],
+    /// B × NL × `lane_dim` values: the lane tokens.
     pub map: &'a [f32],
+    /// B × NL values, 1.0 for valid lane tokens.
     pub map_mask: &'a [f32],
+    /// B × 2 values: is_red and the ego-frame x of the stop point.
     pub traffic_lights: &'a [f32],
+    /// B × NG × 2 values: goal points (x, y) in the SDC frame.
     pub goal: &'a [f32],
+    /// B × NG values, 1.0 for valid goal points.
     pub goal_mask: &'a [f32],
 }
 
@@ -82,6 +93,7 @@ impl Obs {
             goal_mask: tensor("goal_mask", s.goal_mask, &[b, shape.num_goals], device)?,
         })
     }
+    /// Number of states B (the leading dimension of `ego`).
     pub fn batch_size(&self) -> i64 {
         self.ego.size()[0]
     }
@@ -131,11 +143,13 @@ impl Obs {
 /// One training batch of transitions (s, a, r, s', done).
 #[derive(Debug)]
 pub struct Batch {
+    /// Normalised observations of the states s.
     pub obs: Obs,
     /// [B, 2] expert (dataset) actions in physical units.
     pub action: Tensor,
     /// [B]
     pub reward: Tensor,
+    /// Normalised observations of the successor states s'.
     pub next_obs: Obs,
     /// [B], 1.0 on the last transition of a scenario.
     pub done: Tensor,

@@ -8,10 +8,15 @@ use crate::error::{LearnError, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObsShape {
+    /// Agent token slots NA (16 nearest other objects).
     pub num_agents: i64,
+    /// Features per agent token (10).
     pub agent_dim: i64,
+    /// Lane token slots NL (64 nearest lanes).
     pub num_lanes: i64,
+    /// Features per lane token (20: 10 resampled points, (x, y) flattened).
     pub lane_dim: i64,
+    /// Goal points NG (5: the SDC's logged positions at t+10 … t+50).
     pub num_goals: i64,
 }
 
@@ -28,12 +33,15 @@ impl Default for ObsShape {
 }
 
 impl ObsShape {
+    /// Width of the ego key (1: the SDC speed).
     pub fn ego_dim(&self) -> i64 {
         1
     }
+    /// Width of the traffic-light key (2: is_red, ego-frame x of the stop point).
     pub fn tl_dim(&self) -> i64 {
         2
     }
+    /// Width of one goal point (2: x, y in the SDC frame).
     pub fn goal_dim(&self) -> i64 {
         2
     }
@@ -45,6 +53,7 @@ impl ObsShape {
 pub struct NetConfig {
     /// Embedding width D; the encoding is 4·D wide.
     pub embed_dim: i64,
+    /// Heads of the encoder's cross-attention; must divide `embed_dim`.
     pub heads: i64,
     /// Hidden widths of the actor and of each Q head.
     pub hidden: Vec<i64>,
@@ -56,23 +65,36 @@ pub struct NetConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CqlConfig {
+    /// Encoder and head sizes of actor and critic.
     pub net: NetConfig,
+    /// Updates in a run.
     pub steps: u64,
+    /// Transitions per update.
     pub batch_size: usize,
+    /// AdamW learning rate of the actor.
     pub actor_lr: f64,
+    /// AdamW learning rate of the critic.
     pub critic_lr: f64,
+    /// AdamW decoupled weight decay of both optimizers.
     pub weight_decay: f64,
+    /// Discount γ of the TD target, in [0, 1).
     pub gamma: f64,
+    /// Polyak rate τ of the target critic, in [0, 1]: target ← (1 − τ)·target + τ·critic after
+    /// every update.
     pub tau: f64,
+    /// Weight α of the conservative (logsumexp) term of the critic loss.
     pub alpha: f64,
     /// Sampled actions per kind (uniform and policy-centred) in the conservative term.
     pub num_sampled_actions: i64,
     /// Std of the policy-centred noise as a fraction of the action half-width.
     pub policy_noise: f64,
+    /// Global gradient-norm clip of each optimizer step.
     pub grad_clip_norm: f64,
     /// Behaviour-cloning auxiliary: λ rises linearly from `bc_lambda_start` to 1 over `bc_ramp_steps`.
     pub bc: bool,
+    /// λ at update 0.
     pub bc_lambda_start: f64,
+    /// Updates over which λ reaches 1 (0: λ = 1 from the start).
     pub bc_ramp_steps: u64,
     /// Float16 autocast with dynamic loss scaling when training on CUDA (ignored on the CPU).
     #[serde(default = "mixed_precision_default")]
@@ -156,6 +178,8 @@ impl CqlConfig {
             ..Self::cpu_small()
         }
     }
+    /// The preset called `name` (`paper`, `paper-text`, `cpu-small`, `smoke`); any other name is a
+    /// [`LearnError::Config`].
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "paper" => Ok(Self::paper()),
@@ -178,6 +202,9 @@ impl CqlConfig {
         let frac = (step as f64 / self.bc_ramp_steps as f64).min(1.0);
         self.bc_lambda_start + (1.0 - self.bc_lambda_start) * frac
     }
+    /// Checks that the config can train: `embed_dim` a positive multiple of `heads`, non-empty
+    /// positive hidden widths, γ in [0, 1), τ in [0, 1], and positive batch size, sampled actions,
+    /// learning rates and clip norm; [`LearnError::Config`] names the first violation.
     pub fn validate(&self) -> Result<()> {
         let bad = |m: &str| Err(LearnError::Config(m.to_string()));
         if self.net.embed_dim <= 0
@@ -206,10 +233,15 @@ impl CqlConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScoutConfig {
+    /// Encoder and MLP sizes of each scout.
     pub net: NetConfig,
+    /// AdamW learning rate.
     pub lr: f64,
+    /// AdamW decoupled weight decay.
     pub weight_decay: f64,
+    /// Transitions per optimizer step.
     pub batch_size: usize,
+    /// Training epochs; the weights of the epoch with the lowest validation MSE are kept.
     pub epochs: usize,
     /// Random transitions drawn per training scenario per epoch.
     pub samples_per_scenario: usize,
@@ -232,6 +264,7 @@ impl ScoutConfig {
             samples_per_scenario: 2,
         }
     }
+    /// The tiniest schedule, for smoke runs and tests.
     pub fn smoke() -> Self {
         Self {
             net: NetConfig {

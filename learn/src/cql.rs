@@ -31,6 +31,8 @@ pub struct UpdateNoise {
 }
 
 impl UpdateNoise {
+    /// The noise of update `step` for `batch` states and `n` actions of each kind, drawn from a
+    /// `ChaCha8Rng` seeded from `seed` on stream `step`.
     pub fn for_step(seed: u64, step: u64, batch: i64, n: i64, device: Device) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_c01d_0000_0000);
         rng.set_stream(step);
@@ -52,27 +54,45 @@ impl UpdateNoise {
 /// What one update did, for the training curves.
 #[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
 pub struct StepLog {
+    /// Index of the update (the number of updates done before it).
     pub step: u64,
+    /// `td_loss + cql_loss`.
     pub critic_loss: f64,
+    /// Σ_i MSE(Q_i(s, a), y) over both Q heads.
     pub td_loss: f64,
+    /// Conservative term α·Σ_i mean(logsumexp_j Q_i(s, a_j) − Q_i(s, a)).
     pub cql_loss: f64,
+    /// λ·(−`q_policy`) + (1 − λ)·`bc_mse` with the BC auxiliary, −`q_policy` without.
     pub actor_loss: f64,
+    /// Mean (Q1 + Q2) / 2 of the dataset actions, before the critic step.
     pub q_data: f64,
+    /// Mean min(Q1, Q2)(s, π(s)) under the freshly updated critic.
     pub q_policy: f64,
+    /// λ of this update (1 without the BC auxiliary).
     pub bc_lambda: f64,
+    /// MSE of π(s) against the dataset action, both divided by the box half-widths.
     pub bc_mse: f64,
+    /// Global L2 norm of the (unscaled) critic gradient before clipping.
     pub critic_grad_norm: f64,
+    /// Global L2 norm of the (unscaled) actor gradient before clipping.
     pub actor_grad_norm: f64,
 }
 
 /// Actor, critic, target critic and their optimizers.
 pub struct Cql {
+    /// Hyper-parameters the agent was built with.
     pub config: CqlConfig,
+    /// Observation shapes the encoders expect.
     pub shape: ObsShape,
+    /// Fixes the initial weights and every update's noise.
     pub seed: u64,
+    /// Where the networks and their tensors live.
     pub device: Device,
+    /// The actor's parameters (its own encoder unless shared, and its head).
     pub actor_vs: VarStore,
+    /// The critic's parameters (encoder and both Q heads).
     pub critic_vs: VarStore,
+    /// The target critic's parameters, Polyak-averaged towards `critic_vs`.
     pub target_vs: VarStore,
     actor: Actor,
     critic: Critic,

@@ -9,9 +9,12 @@ use crate::error::{LearnError, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum DeviceChoice {
+    /// CUDA when libtorch sees a device, the CPU otherwise.
     #[default]
     Auto,
+    /// The CPU, even where CUDA is present.
     Cpu,
+    /// CUDA device 0; an error where libtorch sees none.
     Cuda,
 }
 
@@ -32,6 +35,8 @@ impl std::fmt::Display for DeviceChoice {
     }
 }
 
+/// Resolves a choice to a libtorch device (`Cuda` → `cuda:0`); [`LearnError::Device`] when
+/// CUDA is requested and libtorch sees none.
 pub fn select(requested: DeviceChoice) -> Result<Device> {
     match requested {
         DeviceChoice::Auto => Ok(Device::cuda_if_available()),
@@ -61,5 +66,22 @@ pub fn describe(device: Device) -> String {
 pub fn reproducible_math() {
     if std::env::var_os("MKL_CBWR").is_none() {
         std::env::set_var("MKL_CBWR", "AUTO,STRICT");
+    }
+}
+
+/// Fixed glibc malloc thresholds, so the few-MB buffers of a batch (the tensors and gathered
+/// observations of scout training and prediction, evaluation's policy batches) stay in the
+/// heap between batches. glibc maps every block over its mmap threshold (128 KiB until a
+/// larger block is freed, which raises it) straight from the kernel and unmaps it on free,
+/// so each batch was faulted in and zeroed anew: on 2,000 synthetic scenarios the score
+/// stage spent 41 s of 75 in the kernel, where a process that had happened to free a large
+/// block first spent 5 s (docs/benchmarks.md, growth). Blocks under 32 MiB come from the
+/// heap, which keeps up to 64 MiB free at its top. No effect on results; a no-op off glibc.
+pub fn keep_batch_buffers() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; called before other threads start.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
     }
 }

@@ -19,6 +19,8 @@ pub struct CrossAttention {
 }
 
 impl CrossAttention {
+    /// Query, key, value and output projections of width `dim` under `p`, split over `heads`
+    /// heads (`heads` must divide `dim`).
     pub fn new(p: Path<'_>, dim: i64, heads: i64) -> Self {
         Self {
             q: Linear::new(&p / "q", dim, dim),
@@ -87,6 +89,8 @@ pub struct StateEncoder {
 }
 
 impl StateEncoder {
+    /// The per-key embeddings of width `net.embed_dim` for `shape`'s keys, the cross-attention
+    /// with `net.heads` heads and its LayerNorm, under `p`.
     pub fn new(p: Path<'_>, shape: &ObsShape, net: &NetConfig) -> Self {
         let d = net.embed_dim;
         Self {
@@ -101,10 +105,13 @@ impl StateEncoder {
         }
     }
 
+    /// Width of the encoding, 4·D.
     pub fn output_dim(&self) -> i64 {
         4 * self.dim
     }
 
+    /// Encodes `obs` into [B, 4·D]: concat(ego embedding, attended agent and lane context, mean
+    /// valid goal embedding, traffic-light embedding); the context is zero where no token is valid.
     pub fn forward(&self, obs: &Obs) -> Tensor {
         let ego = self.ego.forward(&obs.ego).relu();
         let agents = self.agent.forward(&obs.agents).relu();

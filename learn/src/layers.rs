@@ -7,11 +7,14 @@ use tch::Tensor;
 /// `y = x Wᵀ + b`, weight [out, in] initialised U(±1/√in) like `torch.nn.Linear`.
 #[derive(Debug)]
 pub struct Linear {
+    /// `[out, in]`.
     pub weight: Tensor,
+    /// `[out]`.
     pub bias: Tensor,
 }
 
 impl Linear {
+    /// Registers `weight` and `bias` under `p`, mapping `input` features to `output`.
     pub fn new(p: Path<'_>, input: i64, output: i64) -> Self {
         let bound = 1.0 / (input as f64).sqrt();
         let init = Init::Uniform {
@@ -23,6 +26,7 @@ impl Linear {
             bias: p.var("bias", &[output], init),
         }
     }
+    /// `x Wᵀ + b` over the last dimension of `x`.
     pub fn forward(&self, x: &Tensor) -> Tensor {
         x.linear(&self.weight, Some(&self.bias))
     }
@@ -31,14 +35,18 @@ impl Linear {
 /// Layer normalisation over the last dimension (weight 1, bias 0, eps 1e-5).
 #[derive(Debug)]
 pub struct LayerNorm {
+    /// `[dim]` scale, initialised to 1.
     pub weight: Tensor,
+    /// `[dim]` shift, initialised to 0.
     pub bias: Tensor,
     dim: i64,
 }
 
+/// ε added to the variance (PyTorch's default).
 pub const LAYER_NORM_EPS: f64 = 1e-5;
 
 impl LayerNorm {
+    /// Registers `weight` and `bias` of width `dim` under `p`.
     pub fn new(p: Path<'_>, dim: i64) -> Self {
         Self {
             weight: p.var("weight", &[dim], Init::Const(1.0)),
@@ -46,6 +54,7 @@ impl LayerNorm {
             dim,
         }
     }
+    /// Normalises `x` over its last dimension, which must be `dim` wide.
     pub fn forward(&self, x: &Tensor) -> Tensor {
         x.layer_norm(
             [self.dim],
@@ -65,6 +74,8 @@ pub struct Mlp {
 }
 
 impl Mlp {
+    /// Maps `input` features through the `hidden` widths (`fc{i}`, plus `ln{i}` when `layer_norm`)
+    /// to `output` (`out`). `hidden` must be non-empty: the forward passes panic otherwise.
     pub fn new(p: Path<'_>, input: i64, hidden: &[i64], output: i64, layer_norm: bool) -> Self {
         let mut layers = Vec::with_capacity(hidden.len());
         let mut width = input;
@@ -79,6 +90,7 @@ impl Mlp {
             out: Linear::new(&p / "out", width, output),
         }
     }
+    /// [..., input] → [..., output].
     pub fn forward(&self, x: &Tensor) -> Tensor {
         let (first, _) = &self.layers[0];
         self.forward_from_first(first.forward(x))

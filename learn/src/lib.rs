@@ -3,6 +3,8 @@
 //! featurizer's samplers; output: safetensors checkpoints, training curves and predictions.
 //! This is the only crate that links libtorch.
 
+#![warn(missing_docs)]
+
 pub mod amp;
 pub mod batch;
 pub mod config;

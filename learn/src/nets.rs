@@ -16,6 +16,7 @@ pub fn half_width(device: Device) -> Tensor {
 /// Actor: its own encoder (unless shared), MLP with LayerNorm and ReLU, tanh scaled to the box.
 #[derive(Debug)]
 pub struct Actor {
+    /// The actor's own encoder; `None` when it uses the critic's (`share_encoder`).
     pub encoder: Option<StateEncoder>,
     head: Mlp,
     half: Tensor,
@@ -51,6 +52,7 @@ impl Actor {
 /// Double critic: one encoder, two Q heads on concat(encoding, action / half-width).
 #[derive(Debug)]
 pub struct Critic {
+    /// The encoder both Q heads read.
     pub encoder: StateEncoder,
     q1: Mlp,
     q2: Mlp,
@@ -58,6 +60,7 @@ pub struct Critic {
 }
 
 impl Critic {
+    /// An encoder and two Q heads (ReLU MLPs of `net.hidden` from 4·D + 2 inputs to one) under `p`.
     pub fn new(p: Path<'_>, shape: &ObsShape, net: &NetConfig) -> Self {
         let enc_dim = 4 * net.embed_dim;
         Self {

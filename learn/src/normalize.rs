@@ -55,6 +55,7 @@ impl ObsNormalizer {
             flat_std: std,
         }
     }
+    /// From the featurizer's dataset statistics; fails as [`ObsNormalizer::new`] does.
     pub fn from_stats(stats: &Normalization, device: Device) -> Result<Self> {
         Self::new(stats.mean.clone(), stats.std.clone(), device)
     }
@@ -69,6 +70,8 @@ impl ObsNormalizer {
             ("norm.std".into(), Tensor::from_slice(&self.flat_std)),
         ]
     }
+    /// From the `norm.mean` / `norm.std` tensors of a checkpoint (`FEATURE_LEN` values each, any
+    /// shape); fails as [`ObsNormalizer::new`] does.
     pub fn from_tensors(mean: &Tensor, std: &Tensor, device: Device) -> Result<Self> {
         let to_vec =
             |t: &Tensor| -> Result<Vec<f32>> { Ok(Vec::<f32>::try_from(t.flatten(0, -1))?) };

@@ -77,10 +77,15 @@ impl FlatParams {
 /// One AdamW optimizer over a fixed list of named parameters.
 #[derive(Debug)]
 pub struct AdamW {
+    /// Learning rate.
     pub lr: f64,
+    /// Decoupled weight decay: each step multiplies the parameters by 1 − lr·weight_decay.
     pub weight_decay: f64,
+    /// Decay of the first-moment average (0.9).
     pub beta1: f64,
+    /// Decay of the second-moment average (0.999).
     pub beta2: f64,
+    /// Added to the bias-corrected √(second moment) in the denominator (1e-8).
     pub eps: f64,
     /// Number of steps taken.
     pub step: i64,
@@ -90,6 +95,8 @@ pub struct AdamW {
 }
 
 impl AdamW {
+    /// Binds `params` into one flat buffer ([`FlatParams::bind`]) with zero moments, β = (0.9,
+    /// 0.999) and ε = 1e-8.
     pub fn new(params: Vec<(String, Tensor)>, lr: f64, weight_decay: f64) -> Self {
         let params = FlatParams::bind(params);
         Self {
@@ -110,6 +117,7 @@ impl AdamW {
         &self.params.flat
     }
 
+    /// Zeroes every parameter gradient that exists.
     pub fn zero_grad(&mut self) {
         for (_, p) in &self.params.params {
             let mut g = p.grad();
@@ -218,12 +226,16 @@ pub struct PolyakTarget {
 }
 
 impl PolyakTarget {
+    /// Binds the target's parameters into one flat buffer; pass them in the source's order
+    /// (name-sorted, as [`AdamW`] holds them).
     pub fn bind(params: Vec<(String, Tensor)>) -> Self {
         Self {
             params: FlatParams::bind(params),
         }
     }
 
+    /// target ← (1 − τ)·target + τ·`source`, in place; `source` is laid out like the target's
+    /// buffer.
     pub fn update(&mut self, source: &Tensor, tau: f64) {
         tch::no_grad(|| {
             let _ = self.params.flat.lerp_(source, tau);

@@ -24,23 +24,30 @@ use crate::optim::AdamW;
 
 /// One scout network and its optimizer.
 pub struct Scout {
+    /// The scout's parameters (`encoder.*`, `head.*`).
     pub vs: VarStore,
     encoder: StateEncoder,
     head: Mlp,
     half: Tensor,
     opt: AdamW,
+    /// Input normalisation of the training set, applied to every batch the scout sees.
     pub normalizer: ObsNormalizer,
 }
 
 /// Per-epoch record of a scout's training.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ScoutEpoch {
+    /// 0-based epoch index.
     pub epoch: usize,
+    /// Mean training loss over the epoch's draws (action error divided by the box width, squared).
     pub train_mse: f64,
+    /// Validation loss after the epoch; NaN without validation scenarios.
     pub val_mse: f64,
 }
 
 impl Scout {
+    /// A freshly initialised scout for the default observation shapes: weights seeded by `seed`,
+    /// AdamW with `cfg`'s learning rate and weight decay.
     pub fn new(cfg: &ScoutConfig, seed: u64, normalizer: ObsNormalizer, device: Device) -> Self {
         let vs = VarStore::new(device);
         let shape = ObsShape::default();

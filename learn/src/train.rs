@@ -24,7 +24,9 @@ use crate::normalize::{batch_from_features, ObsNormalizer};
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TrainSpec {
+    /// The agent's hyper-parameters and schedule.
     pub cql: CqlConfig,
+    /// Fixes the agent's initial weights and every update's noise.
     pub seed: u64,
     /// Write a curve row every this many updates.
     pub log_every: u64,
@@ -72,6 +74,7 @@ pub struct BestValidation {
 /// One row of the training curves.
 #[derive(Debug, Clone, Copy, Serialize, Default, PartialEq)]
 pub struct CurveRow {
+    /// The update's losses and statistics.
     #[serde(flatten)]
     pub log: StepLog,
     /// Mean min(Q1, Q2)(s, π(s)) over the held-out transitions (NaN between validations).
@@ -83,28 +86,35 @@ pub struct CurveRow {
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
+    /// All `steps` updates done; the final weights and figures are written.
     Finished,
     /// Stopped on request after saving a checkpoint; running again resumes.
     Interrupted {
+        /// Updates done when it stopped (the checkpoint's step).
         at_step: u64,
     },
 }
 
 /// Files of a run directory.
 pub struct RunFiles {
+    /// The run directory.
     pub dir: PathBuf,
 }
 
 impl RunFiles {
+    /// `checkpoint.safetensors`: the resumable state (weights, moments, counters, normalisation).
     pub fn checkpoint(&self) -> PathBuf {
         self.dir.join("checkpoint.safetensors")
     }
+    /// `final.safetensors`: the state after the last update; present only once the run finished.
     pub fn final_weights(&self) -> PathBuf {
         self.dir.join("final.safetensors")
     }
+    /// `curves.csv`: the training curves.
     pub fn curves(&self) -> PathBuf {
         self.dir.join("curves.csv")
     }
+    /// `train.json`: the run's resolved [`TrainSpec`].
     pub fn spec(&self) -> PathBuf {
         self.dir.join("train.json")
     }
@@ -280,11 +290,13 @@ fn write_curves(path: &Path, header: &str, lines: &[String]) -> Result<()> {
 
 /// Everything a run reads.
 pub struct TrainInputs<'a> {
+    /// The featurizer's transition store; its statistics become the agent's normalisation.
     pub dataset: &'a Dataset,
     /// Held-out scenario indices for the validation metrics.
     pub validation_scenarios: &'a [usize],
     /// Builds the run's sampler from scratch (called again on resume, then fast-forwarded).
     pub make_sampler: &'a dyn Fn() -> Result<Box<dyn Sampler>>,
+    /// Where the agent trains.
     pub device: Device,
     /// Called after every update with the number of updates done.
     pub progress: &'a dyn Fn(u64),

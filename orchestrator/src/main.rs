@@ -25,6 +25,7 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     learn::device::reproducible_math();
+    learn::device::keep_batch_buffers();
     let cli = cli::Cli::parse();
     progress::install_interrupt_handler();
     match run(cli) {

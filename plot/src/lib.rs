@@ -24,8 +24,8 @@ use plotters::style::RGBColor;
 pub use radar::radar;
 pub use rows::{forest, grouped_bars, row_chart_size, Bar, BarMarks, ForestRow};
 pub use xy::{
-    histogram, labelled_scatter, line_panels, lines, panel_grid_size, step_curve_panels,
-    step_curves, Bin, LabelledPoint, LinePanel, Series, StepCurve,
+    histogram, labelled_scatter, line_panels, lines, log_log, log_log_slope, panel_grid_size,
+    step_curve_panels, step_curves, Bin, LabelledPoint, LinePanel, Series, StepCurve,
 };
 
 /// Errors while drawing or writing a figure.

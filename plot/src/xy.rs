@@ -105,6 +105,58 @@ pub fn lines(
     root.present().map_err(&e)
 }
 
+/// The least-squares slope of ln y on ln x over the points with x, y > 0: the exponent b of
+/// y ≈ a·x^b. `None` with fewer than two such points or a single x.
+pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
+    let logs: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    let n = logs.len() as f64;
+    if logs.len() < 2 {
+        return None;
+    }
+    let mx = logs.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = logs.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = logs.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = logs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// Line chart on log10–log10 axes (growth benchmarks), each series named with its fitted
+/// exponent ([`log_log_slope`]); points with x or y ≤ 0 are left out.
+pub fn log_log(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<()> {
+    let logged: Vec<Series> = series
+        .iter()
+        .map(|s| Series {
+            name: match log_log_slope(&s.points) {
+                Some(b) => format!("{} (exponent {b:.2})", s.name),
+                None => s.name.clone(),
+            },
+            points: s
+                .points
+                .iter()
+                .filter(|(x, y)| *x > 0.0 && *y > 0.0)
+                .map(|(x, y)| (x.log10(), y.log10()))
+                .collect(),
+        })
+        .collect();
+    lines(
+        path,
+        title,
+        &format!("log10 {x_label}"),
+        &format!("log10 {y_label}"),
+        &logged,
+    )
+}
+
 /// Series `i` as a line in colour `i`, its non-finite points left out.
 fn draw_lines(chart: &mut Chart<'_, '_>, series: &[Series], path: &Path) -> Result<()> {
     for (i, s) in series.iter().enumerate() {
@@ -586,5 +638,29 @@ mod tests {
         }
         assert!(step_curves(&p, "t", "x", "y", &[]).is_err());
         assert!(histogram(&p, "t", "x", &[], false).is_err());
+    }
+
+    #[test]
+    fn the_slope_is_the_exponent_of_a_power_law() {
+        let cube: Vec<(f64, f64)> = [1.0, 2.0, 4.0, 8.0]
+            .iter()
+            .map(|&x| (x, 3.0 * x * x * x))
+            .collect();
+        assert!((log_log_slope(&cube).unwrap() - 3.0).abs() < 1e-12);
+        assert_eq!(log_log_slope(&[(1.0, 1.0)]), None);
+        assert_eq!(log_log_slope(&[(2.0, 1.0), (2.0, 5.0)]), None);
+        assert_eq!(log_log_slope(&[(1.0, 0.0), (2.0, -1.0), (4.0, 4.0)]), None);
+    }
+
+    #[test]
+    fn a_log_log_chart_is_drawn() {
+        let scratch = Scratch::new("log_log");
+        let path = scratch.0.join("g.png");
+        let s = Series {
+            name: "linear".into(),
+            points: vec![(500.0, 1.0), (2_000.0, 4.1), (8_000.0, 15.8)],
+        };
+        log_log(&path, "growth", "scenarios", "s", &[s]).unwrap();
+        assert!(png_size(&path).unwrap().0 > 0);
     }
 }

@@ -6,6 +6,7 @@ use crate::scoreset::{Level, ScoreKind};
 /// How an agent's batches are drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Sampling {
+    /// Every transition equally likely (the CQL and CQL+BC baselines).
     Uniform,
     /// In proportion to a criticality score at one scale.
     Scores(ScoreKind, Level),
@@ -14,9 +15,11 @@ pub enum Sampling {
 /// One of the study's agents.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct AgentDef {
+    /// The agent's name as published (`CQL`, `CQL+BC`, `CQL-H`, …).
     pub name: &'static str,
     /// Whether the actor loss has the BC term (λ ramp).
     pub bc: bool,
+    /// How its training batches are drawn.
     pub sampling: Sampling,
 }
 

@@ -12,9 +12,13 @@ use crate::rarity::RarityConfig;
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScoringConfig {
+    /// The heuristic scores (CQL-H / CQL-HS).
     pub heuristic: HeuristicConfig,
+    /// The ensemble-disagreement scores (CQL-E / CQL-ES).
     pub ensemble: EnsembleConfig,
+    /// The action-rarity scores (CQL-AR / CQL-ARS).
     pub rarity: RarityConfig,
+    /// The hybrid combination of the three.
     pub hybrid: HybridConfig,
 }
 

@@ -46,6 +46,7 @@ pub enum VoterFallback {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnsembleConfig {
+    /// Who votes on a transition (the study: in-fold).
     pub mode: VoteMode,
     /// Scouts K.
     pub num_scouts: usize,
@@ -57,6 +58,7 @@ pub struct EnsembleConfig {
     pub subset_method: SubsetMethod,
     /// Out-of-fold only: fewest voters allowed per scenario (≥ 2 for a variance).
     pub min_voters: usize,
+    /// What to do when a scenario has fewer than `min_voters` out-of-fold scouts.
     pub fallback: VoterFallback,
     /// u is divided by this quantile of u over training transitions (P99).
     pub normalise_quantile: f64,
@@ -139,6 +141,7 @@ impl EnsembleConfig {
 pub struct ScoutPredictions {
     /// (scenario id, t) of each of the N rows.
     pub rows: Vec<(String, usize)>,
+    /// Number of scouts K.
     pub num_scouts: usize,
     /// `[K, N, 2]` row-major: scout k, row i, dimension d at `(k·N + i)·2 + d`.
     pub actions: Vec<f32>,

@@ -13,6 +13,7 @@ pub const NO_EVENT: &str = "none";
 /// One scenario's label.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct EventLabel {
+    /// The synthetic map family the scenario was generated on.
     pub map_family: String,
     /// `none` for mundane scenarios.
     pub event: String,
@@ -95,7 +96,6 @@ impl EventTable {
     pub fn get(&self, id: &str) -> Option<&EventLabel> {
         self.labels.get(id)
     }
-    /// Number of labelled scenarios.
     /// Every (scenario id, label), in no particular order.
     pub fn iter(&self) -> impl Iterator<Item = (&str, &EventLabel)> {
         self.labels.iter().map(|(id, l)| (id.as_str(), l))
@@ -108,6 +108,7 @@ impl EventTable {
         let events = self.labels.values().filter(|l| l.is_event()).count();
         events as f64 / self.labels.len() as f64
     }
+    /// Number of labelled scenarios.
     pub fn len(&self) -> usize {
         self.labels.len()
     }

@@ -8,23 +8,16 @@ use womd::MapFeature;
 /// A 2-D segment from `a` to `b` (a single-point polyline gives `a == b`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
+    /// Start point (x, y), metres.
     pub a: [f64; 2],
+    /// End point (x, y), metres.
     pub b: [f64; 2],
 }
 
 /// Euclidean distance from `p` to the closest point of segment `s`.
 #[inline]
-pub fn point_segment_distance(p: [f64; 2], s: &Segment) -> f64 {
-    let (dx, dy) = (s.b[0] - s.a[0], s.b[1] - s.a[1]);
-    let (px, py) = (p[0] - s.a[0], p[1] - s.a[1]);
-    let len2 = dx * dx + dy * dy;
-    let u = if len2 > 0.0 {
-        ((px * dx + py * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (ex, ey) = (px - u * dx, py - u * dy);
-    (ex * ex + ey * ey).sqrt()
+fn distance_to(p: [f64; 2], s: &Segment) -> f64 {
+    sim::geometry::point_segment(p, s.a, s.b).0
 }
 
 /// The segments of the features `select` accepts: consecutive points of each polyline
@@ -54,7 +47,7 @@ where
 pub fn nearest_brute_force(segments: &[Segment], p: [f64; 2]) -> Option<f64> {
     segments
         .iter()
-        .map(|s| point_segment_distance(p, s))
+        .map(|s| distance_to(p, s))
         .min_by(f64::total_cmp)
 }
 
@@ -188,7 +181,7 @@ impl SegmentGrid {
         let c = (j * self.nx + i) as usize;
         let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
         for &k in &self.items[a..b] {
-            let d = point_segment_distance(p, &self.segments[k as usize]);
+            let d = distance_to(p, &self.segments[k as usize]);
             if d < *best {
                 *best = d;
             }
@@ -250,22 +243,6 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-
-    #[test]
-    fn point_segment_distance_cases() {
-        let s = Segment {
-            a: [0.0, 0.0],
-            b: [10.0, 0.0],
-        };
-        assert_eq!(point_segment_distance([5.0, 3.0], &s), 3.0);
-        assert_eq!(point_segment_distance([-3.0, 4.0], &s), 5.0);
-        assert_eq!(point_segment_distance([13.0, -4.0], &s), 5.0);
-        let p = Segment {
-            a: [1.0, 1.0],
-            b: [1.0, 1.0],
-        };
-        assert_eq!(point_segment_distance([4.0, 5.0], &p), 5.0);
-    }
 
     #[test]
     fn grid_equals_brute_force_exactly() {

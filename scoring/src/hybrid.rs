@@ -20,7 +20,9 @@ use crate::stats::{clip01, MidRankCdf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum HybridMethod {
+    /// Weighted mean of the families' scores as they are.
     Mean,
+    /// Weighted mean of each family's mid-rank CDF value over the training keys.
     RankMean,
 }
 
@@ -28,8 +30,11 @@ pub enum HybridMethod {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HybridWeights {
+    /// Weight of the heuristic score (CQL-H / CQL-HS); default 1.
     pub heuristic: f64,
+    /// Weight of the ensemble score (CQL-E / CQL-ES); default 1.
     pub ensemble: f64,
+    /// Weight of the rarity score (CQL-AR / CQL-ARS); default 1.
     pub rarity: f64,
 }
 
@@ -47,7 +52,9 @@ impl Default for HybridWeights {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HybridConfig {
+    /// How the families are combined (default `mean`).
     pub method: HybridMethod,
+    /// Weight of each family.
     pub weights: HybridWeights,
 }
 

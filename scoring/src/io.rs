@@ -28,17 +28,27 @@ pub const VERSION: u32 = 1;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScoreHeader {
+    /// Always [`FORMAT`].
     pub format: String,
+    /// The format version, [`VERSION`] for the files this crate writes.
     pub version: u32,
+    /// The score family.
     pub kind: ScoreKind,
+    /// Whether the rows are transitions or scenarios.
     pub level: Level,
     /// The study's agent name for these scores (`CQL-H`, …).
     pub agent: String,
+    /// The resolved config that made the scores ([`ScoreSet::config`]).
     pub config: serde_json::Value,
+    /// Seed of any randomness involved ([`ScoreSet::seed`]).
     pub seed: Option<u64>,
+    /// [`TransitionKeys::fingerprint`] of the keys scored.
     pub source_fingerprint: String,
+    /// Statistics derived from the data ([`ScoreSet::derived`]).
     pub derived: serde_json::Value,
+    /// Names of each row's components, in order.
     pub components: Vec<String>,
+    /// Number of row lines after the header.
     pub rows: usize,
 }
 
@@ -137,7 +147,10 @@ pub fn write_score_set(set: &ScoreSet, dir: &Path) -> Result<[PathBuf; 2]> {
 /// A parsed score file: its header and rows (timestep rows carry `t`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScoreFile {
+    /// The file's first line.
     pub header: ScoreHeader,
+    /// (scenario id, t, score, components) per row in file order; `t` is `None` at
+    /// scenario level.
     pub rows: Vec<(String, Option<usize>, f32, Vec<f32>)>,
 }
 

@@ -18,7 +18,9 @@ use crate::error::{Result, ScoringError};
 /// One scenario's entry: training flag and transition steps (ascending, unique).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct KeyEntry {
+    /// Whether the scenario belongs to the training split.
     pub train: bool,
+    /// The steps t of its transitions t → t+1.
     pub steps: Vec<usize>,
 }
 

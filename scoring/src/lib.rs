@@ -13,6 +13,7 @@
 //! - [`hybrid`]: a combination of the three (beyond the study).
 //! - [`keys`], [`scoreset`], [`io`]: alignment by key, the score type, the files.
 //! - [`report`], [`events`]: what each score picks.
+#![warn(missing_docs)]
 
 pub mod agents;
 pub mod config;

@@ -73,8 +73,11 @@ pub fn bin_of(edges: &[f32], v: f32) -> usize {
 /// Counts of expert actions per bin, `[accel bin, curvature bin]` row-major.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ActionHistogram {
+    /// Acceleration bin edges, ascending (m/s²); one more than the acceleration bins.
     pub accel_edges: Vec<f32>,
+    /// Curvature bin edges, ascending (1/m); one more than the curvature bins.
     pub curvature_edges: Vec<f32>,
+    /// Count per bin, `[accel bin · curvature bins + curvature bin]`.
     pub counts: Vec<u64>,
 }
 
@@ -160,7 +163,9 @@ impl RarityConfig {
 /// An expert action keyed by its transition.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActionRow {
+    /// The transition's scenario.
     pub scenario_id: String,
+    /// The transition's step: the action takes the SDC from t to t+1.
     pub t: usize,
     /// [acceleration m/s², curvature 1/m], clipped to the box.
     pub action: [f32; 2],

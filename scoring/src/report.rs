@@ -22,7 +22,9 @@ use crate::stats::{mean, pearson, quantile_sorted, spearman};
 /// Report knobs.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReportConfig {
+    /// Keys listed per score in the top lists (20).
     pub top_n: usize,
+    /// Equal-width bins of each score's histogram on [0, 1] (20).
     pub histogram_bins: usize,
     /// Share of scenarios in the "top" set for scenario-level concentration (5 %).
     pub top_scenario_share: f64,
@@ -47,40 +49,58 @@ impl Default for ReportConfig {
 /// Distribution summary of one score.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct QuantileRow {
+    /// The agent name of the score (`CQL-H`, …).
     pub agent: String,
+    /// Timestep or scenario scores.
     pub level: Level,
+    /// Number of scores.
     pub n: usize,
+    /// Their mean (0 when there are none).
     pub mean: f64,
     /// (q, value) for q in 0, 0.01, 0.05, 0.25, 0.5, 0.75, 0.95, 0.99, 1.
     pub quantiles: Vec<(f64, f64)>,
+    /// Share of scores exactly 0.
     pub share_zero: f64,
+    /// Share of scores exactly 1.
     pub share_one: f64,
 }
 
 /// Equal-width histogram of one score on [0, 1] (last bin closed).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HistogramData {
+    /// The agent name of the score.
     pub agent: String,
+    /// Timestep or scenario scores.
     pub level: Level,
+    /// Bin edges `i / bins` for i in 0..=bins.
     pub edges: Vec<f64>,
+    /// Scores per bin (`bins` entries).
     pub counts: Vec<u64>,
 }
 
 /// Correlation of two scores over their shared keys.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CorrelationRow {
+    /// The first score's agent name.
     pub a: String,
+    /// The second score's agent name.
     pub b: String,
+    /// Timestep or scenario scores.
     pub level: Level,
+    /// Keys both scores cover (the pairs correlated).
     pub shared: usize,
+    /// Pearson correlation (`None` with fewer than two pairs or a constant side).
     pub pearson: Option<f64>,
+    /// Spearman rank correlation (`None` as for `pearson`).
     pub spearman: Option<f64>,
 }
 
 /// Highest-scoring keys of one score.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TopList {
+    /// The agent name of the score.
     pub agent: String,
+    /// Timestep or scenario scores.
     pub level: Level,
     /// (scenario id, t for timestep level, score, event label if known).
     pub rows: Vec<(String, Option<usize>, f32, Option<String>)>,
@@ -89,14 +109,20 @@ pub struct TopList {
 /// Concentration of one score on labelled events.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConcentrationRow {
+    /// The agent name of the score.
     pub agent: String,
+    /// Timestep keys (hit: within the event window of the event step) or scenario keys
+    /// (hit: the scenario holds an event).
     pub level: Level,
     /// Keys with a label (unlabelled keys are left out).
     pub labelled: usize,
+    /// Size of the top set: ⌈share · labelled⌉, at least 1 when any key is labelled.
     pub top: usize,
     /// Expected hits in the top set (ties shared fractionally).
     pub top_hits: f64,
+    /// top_hits / top (0 when the top set is empty).
     pub top_share: f64,
+    /// Share of hits among all labelled keys.
     pub base_rate: f64,
     /// top_share / base_rate (None when the base rate is 0).
     pub lift: Option<f64>,
@@ -105,14 +131,21 @@ pub struct ConcentrationRow {
 /// The full report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// The knobs the report was built with.
     pub config: ReportConfig,
+    /// One row per score set and level.
     pub quantiles: Vec<QuantileRow>,
+    /// One histogram per score set and level.
     pub histograms: Vec<HistogramData>,
+    /// One row per pair of score sets and level.
     pub correlations: Vec<CorrelationRow>,
+    /// The top `top_n` keys per score set and level, highest score first.
     pub top: Vec<TopList>,
+    /// One row per score set and level; empty without event labels.
     pub concentration: Vec<ConcentrationRow>,
     /// Keys without an event label (when labels were given).
     pub unlabelled_scenarios: usize,
+    /// The whole report rendered as Markdown.
     pub markdown: String,
 }
 

@@ -27,9 +27,13 @@ use crate::keys::TransitionKeys;
 )]
 #[serde(rename_all = "snake_case")]
 pub enum ScoreKind {
+    /// Log-derived heuristic components (CQL-H / CQL-HS).
     Heuristic,
+    /// Scout-ensemble disagreement (CQL-E / CQL-ES).
     Ensemble,
+    /// Action rarity under a histogram of expert actions (CQL-AR / CQL-ARS).
     Rarity,
+    /// A combination of the other three (CQL-HY / CQL-HYS, beyond the study).
     Hybrid,
 }
 
@@ -83,11 +87,14 @@ impl ScoreKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Level {
+    /// One score per transition, keyed by (scenario id, t).
     Timestep,
+    /// One score per scenario, keyed by id.
     Scenario,
 }
 
 impl Level {
+    /// Snake-case name (file names, score-file headers).
     pub fn name(self) -> &'static str {
         match self {
             Self::Timestep => "timestep",
@@ -99,8 +106,11 @@ impl Level {
 /// A transition's score and components.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TimestepRow {
+    /// The transition's scenario.
     pub scenario_id: String,
+    /// The transition's step: the transition t → t+1.
     pub t: usize,
+    /// The criticality score, in [0, 1].
     pub score: f32,
     /// Values named by [`ScoreSet::timestep_components`].
     pub components: Vec<f32>,
@@ -109,7 +119,9 @@ pub struct TimestepRow {
 /// A scenario's score and components.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioRow {
+    /// The scenario.
     pub scenario_id: String,
+    /// The criticality score, in [0, 1].
     pub score: f32,
     /// Values named by [`ScoreSet::scenario_components`].
     pub components: Vec<f32>,
@@ -118,6 +130,7 @@ pub struct ScenarioRow {
 /// One family's scores, timestep rows sorted by (id, t), scenario rows sorted by id.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScoreSet {
+    /// The family that made the scores.
     pub kind: ScoreKind,
     /// The resolved config that made the scores.
     pub config: serde_json::Value,
@@ -127,9 +140,13 @@ pub struct ScoreSet {
     pub source_fingerprint: String,
     /// Statistics derived from the data (normalisers, counts), for the record.
     pub derived: serde_json::Value,
+    /// Names of each timestep row's components, in order.
     pub timestep_components: Vec<String>,
+    /// Names of each scenario row's components, in order.
     pub scenario_components: Vec<String>,
+    /// One row per transition key, sorted by (scenario id, t).
     pub timestep: Vec<TimestepRow>,
+    /// One row per scenario, sorted by id.
     pub scenario: Vec<ScenarioRow>,
 }
 

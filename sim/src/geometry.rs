@@ -42,13 +42,36 @@ pub fn angle_diff_abs(a: f64, b: f64) -> f64 {
     d.min(std::f64::consts::TAU - d)
 }
 
+/// The closest point of segment `a`–`b` to `p`, float64: its Euclidean distance and its
+/// fraction along the segment in [0, 1] (0 on a zero-length segment). The one
+/// point-to-segment distance of the workspace: the scores' lane and road-edge distances
+/// and the study metrics' route projections.
+#[inline]
+pub fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let (px, py) = (p[0] - a[0], p[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let u = if len2 > 0.0 {
+        ((px * dx + py * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (ex, ey) = (px - u * dx, py - u * dy);
+    ((ex * ex + ey * ey).sqrt(), u)
+}
+
 /// A 5-DoF box (centre, heading, length along the heading, width across it), float32.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Box2 {
+    /// Centre x, metres.
     pub x: f32,
+    /// Centre y, metres.
     pub y: f32,
+    /// Heading, radians.
     pub yaw: f32,
+    /// Length along the heading, metres.
     pub length: f32,
+    /// Width across the heading, metres.
     pub width: f32,
 }
 
@@ -88,6 +111,18 @@ impl Box2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn point_segment_hand_cases() {
+        let (a, b) = ([0.0, 0.0], [10.0, 0.0]);
+        assert_eq!(point_segment([5.0, 3.0], a, b), (3.0, 0.5));
+        assert_eq!(point_segment([-3.0, 4.0], a, b), (5.0, 0.0));
+        assert_eq!(point_segment([13.0, -4.0], a, b), (5.0, 1.0));
+        assert_eq!(
+            point_segment([4.0, 5.0], [1.0, 1.0], [1.0, 1.0]),
+            (5.0, 0.0)
+        );
+    }
 
     /// Emulates the wrap in float64 for values where f32 rounding of h+π is exact-free.
     #[test]

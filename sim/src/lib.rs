@@ -5,6 +5,7 @@
 //! batched rollouts across scenarios. Modules follow Waymax's order:
 //! [`state`] → [`dynamics`] → [`metrics`] → [`agents`] → [`env`] / [`rollout`];
 //! [`golden`] checks everything against vectors computed by the real Waymax.
+#![warn(missing_docs)]
 
 pub mod agents;
 pub mod convert;
@@ -13,6 +14,7 @@ pub mod env;
 pub mod error;
 pub mod geometry;
 pub mod golden;
+pub mod grid_scene;
 pub mod metrics;
 pub mod rollout;
 pub mod spatial;

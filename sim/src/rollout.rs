@@ -24,7 +24,9 @@ use crate::state::{Scene, SimState};
 pub struct RolloutConfig {
     /// Steps after reset (80 for WOMD).
     pub num_steps: usize,
+    /// Who drives the non-SDC objects.
     pub sim_agents: SimAgents,
+    /// Which metrics to compute at the reset step and after each step.
     pub metrics: MetricSet,
 }
 
@@ -41,6 +43,7 @@ impl Default for RolloutConfig {
 /// One finished episode.
 #[derive(Debug, Clone)]
 pub struct Episode {
+    /// The scenario the episode ran on.
     pub scenario_id: String,
     /// Metrics at the reset step (timestep 10).
     pub initial: StepMetrics,

@@ -18,29 +18,47 @@ pub const ROAD_EDGE_MEDIAN: i32 = 16;
 /// Object trajectories, row-major `[object * num_steps + step]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
+    /// Number of objects N (padding included).
     pub num_objects: usize,
+    /// Number of steps T per object.
     pub num_steps: usize,
+    /// Box centre x, metres, in the scenario's global frame.
     pub x: Vec<f32>,
+    /// Box centre y, metres, in the scenario's global frame.
     pub y: Vec<f32>,
+    /// Box centre z, metres.
     pub z: Vec<f32>,
     /// Box heading, wrapped to [−π, π) with Waymax's float32 formula.
     pub yaw: Vec<f32>,
+    /// Velocity x component, m/s.
     pub vel_x: Vec<f32>,
+    /// Velocity y component, m/s.
     pub vel_y: Vec<f32>,
+    /// Box length along the heading, metres: per object, the mean over its valid steps,
+    /// repeated at every step.
     pub length: Vec<f32>,
+    /// Box width across the heading, metres (per-object mean, as `length`).
     pub width: Vec<f32>,
+    /// Box height, metres (per-object mean, as `length`).
     pub height: Vec<f32>,
+    /// Whether the object is observed at the step; its pose and velocity are −1 where not.
     pub valid: Vec<bool>,
 }
 
 /// The pose and velocity of one object at one step: what the dynamics model reads and writes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KinematicState {
+    /// Box centre x, metres.
     pub x: f32,
+    /// Box centre y, metres.
     pub y: f32,
+    /// Box heading, radians.
     pub yaw: f32,
+    /// Velocity x component, m/s.
     pub vel_x: f32,
+    /// Velocity y component, m/s.
     pub vel_y: f32,
+    /// Whether the object exists at this step.
     pub valid: bool,
 }
 
@@ -172,11 +190,13 @@ pub struct ObjectMetadata {
     pub id: Vec<i64>,
     /// WOMD object type: 1 vehicle, 2 pedestrian, 3 cyclist, 4 other, 0 unset, −1 padding.
     pub object_type: Vec<i32>,
+    /// Whether the object is the self-driving car.
     pub is_sdc: Vec<bool>,
     /// A real track (not padding).
     pub is_valid: Vec<bool>,
     /// A required prediction (`tracks_to_predict`).
     pub is_modeled: Vec<bool>,
+    /// Listed in the scenario's `objects_of_interest`.
     pub objects_of_interest: Vec<bool>,
     /// Index of the self-driving car.
     pub sdc_index: usize,
@@ -185,16 +205,23 @@ pub struct ObjectMetadata {
 /// Roadgraph points `[P]` in `RoadgraphPoints` field order.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RoadgraphPoints {
+    /// Point x, metres.
     pub x: Vec<f32>,
+    /// Point y, metres.
     pub y: Vec<f32>,
+    /// Point z, metres.
     pub z: Vec<f32>,
+    /// x of the unit vector to the next point of the same polyline (0 at a polyline's last point).
     pub dir_x: Vec<f32>,
+    /// y of the unit vector to the next point (0 at a polyline's last point).
     pub dir_y: Vec<f32>,
+    /// z of the unit vector to the next point (0 at a polyline's last point).
     pub dir_z: Vec<f32>,
     /// Waymax `MapElementIds` (−1 for padding; 20 for WOMD driveways).
     pub kind: Vec<i32>,
     /// Map feature id, −1 for padding.
     pub id: Vec<i64>,
+    /// A real point (not padding).
     pub valid: Vec<bool>,
 }
 
@@ -262,15 +289,21 @@ impl RoadgraphPoints {
 /// Traffic lights `[L, T]`, row-major `[light * num_steps + step]`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TrafficLights {
+    /// Number of light slots L.
     pub num_lights: usize,
+    /// Number of steps T per slot.
     pub num_steps: usize,
     /// Controlled lane id, −1 in unused slots.
     pub lane_id: Vec<i64>,
     /// `TrafficLightStates` int (0 unknown … 8 flashing caution), −1 in unused slots.
     pub state: Vec<i32>,
+    /// Stop point x, metres.
     pub stop_x: Vec<f32>,
+    /// Stop point y, metres.
     pub stop_y: Vec<f32>,
+    /// Stop point z, metres.
     pub stop_z: Vec<f32>,
+    /// Whether the slot holds a signal at the step.
     pub valid: Vec<bool>,
 }
 
@@ -301,10 +334,15 @@ impl TrafficLights {
 /// Shared (behind an `Arc`) by every episode simulated on it.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// The scenario's id.
     pub scenario_id: String,
+    /// Logged trajectory `[N, T]`: the expert replay and the source of uncontrolled objects.
     pub log: Trajectory,
+    /// Object metadata `[N]`.
     pub metadata: ObjectMetadata,
+    /// Roadgraph points `[P]`, padding included.
     pub roadgraph: RoadgraphPoints,
+    /// Traffic lights `[L, T]` (no metric reads them).
     pub traffic_lights: TrafficLights,
     /// Nearest-road-edge index over `roadgraph` (exactly the brute-force argmin).
     pub road_edges: NearestEdgeIndex,
@@ -367,14 +405,17 @@ impl Scene {
             .get_or_init(|| crate::agents::idm::overlapping_at_start(&self.log))
     }
 
+    /// Number of objects N, padding included.
     pub fn num_objects(&self) -> usize {
         self.log.num_objects
     }
 
+    /// Number of steps T in the log.
     pub fn num_steps(&self) -> usize {
         self.log.num_steps
     }
 
+    /// Index of the self-driving car in `[N]`.
     pub fn sdc_index(&self) -> usize {
         self.metadata.sdc_index
     }
@@ -383,6 +424,7 @@ impl Scene {
 /// A simulation in progress: the scene, the simulated trajectory and the current step.
 #[derive(Debug, Clone)]
 pub struct SimState {
+    /// The static scene being simulated.
     pub scene: Arc<Scene>,
     /// Simulated trajectory `[N, T]`; steps after `timestep` are −1/invalid.
     pub sim: Trajectory,

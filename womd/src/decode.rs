@@ -26,13 +26,17 @@ pub enum PayloadChoice {
     /// Detect per record from the top-level fields.
     #[default]
     Auto,
+    /// Always decode as a `Scenario` proto.
     Scenario,
+    /// Always decode as a `tf.Example`.
     TfExample,
 }
 
 /// Steps of the tf.Example's past, current and future groups.
 pub const EXAMPLE_PAST_STEPS: usize = 10;
+/// Steps in the tf.Example's current group (the current step itself).
 pub const EXAMPLE_CURRENT_STEPS: usize = 1;
+/// Steps in the tf.Example's future group.
 pub const EXAMPLE_FUTURE_STEPS: usize = 80;
 /// Traffic-light slots per step in a tf.Example.
 pub const EXAMPLE_SIGNAL_SLOTS: usize = 16;

@@ -12,6 +12,8 @@
 //! - [`summary`]: what `inspect` prints.
 //! - [`partition`]: which scenarios a `--shard i/N` run takes (by id).
 
+#![warn(missing_docs)]
+
 pub mod decode;
 pub mod error;
 pub mod partition;

@@ -10,7 +10,9 @@ use std::str::FromStr;
 /// Part `index` of `count` (`--shard i/N`, 0 ≤ i < N).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub struct Partition {
+    /// 0-based index of this part, below `count`.
     pub index: usize,
+    /// Number of parts, at least 1.
     pub count: usize,
 }
 
@@ -28,6 +30,7 @@ impl Partition {
     /// The whole corpus as one part.
     pub const WHOLE: Partition = Partition { index: 0, count: 1 };
 
+    /// Part `index` of `count`; an error message unless `count ≥ 1` and `index < count`.
     pub fn new(index: usize, count: usize) -> Result<Self, String> {
         if count == 0 || index >= count {
             return Err(format!(

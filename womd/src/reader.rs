@@ -19,7 +19,9 @@ use crate::tfrecord::{ReadMode, RecordLocation, TfRecordReader};
 /// How to read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ReadOptions {
+    /// Whether a bad record ends reading or is reported and skipped.
     pub mode: ReadMode,
+    /// Which payload kind to decode records as.
     pub payload: PayloadChoice,
 }
 
@@ -36,6 +38,7 @@ impl ReadOptions {
 /// What happened while reading one file.
 #[derive(Debug, Default)]
 pub struct FileReport {
+    /// The file read.
     pub path: PathBuf,
     /// Records framed, CRC-checked and decoded.
     pub records_ok: u64,

@@ -14,17 +14,27 @@ use crate::tfrecord::RecordLocation;
 /// One scenario at a glance.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ScenarioSummary {
+    /// Where the record is.
     pub location: RecordLocation,
+    /// The scenario id.
     pub scenario_id: String,
+    /// Which payload it was decoded from.
     pub payload: Payload,
+    /// Number of steps `T`.
     pub steps: usize,
+    /// Index of the current step.
     pub current_time_index: usize,
+    /// Number of objects (tracks).
     pub tracks: usize,
     /// Counts for all five object types, by name.
     pub tracks_by_type: BTreeMap<&'static str, usize>,
+    /// Object index of the self-driving car.
     pub sdc_index: usize,
+    /// Number of tracks to predict.
     pub tracks_to_predict: usize,
+    /// Number of objects of interest.
     pub objects_of_interest: usize,
+    /// Number of map features.
     pub map_features: usize,
     /// Counts for all seven feature kinds, by name.
     pub map_features_by_kind: BTreeMap<&'static str, usize>,
@@ -32,7 +42,9 @@ pub struct ScenarioSummary {
     pub roadgraph_samples: Option<usize>,
     /// Distinct signal-controlled lanes.
     pub signals: usize,
+    /// Largest number of valid signals at any one step.
     pub max_signals_per_step: usize,
+    /// Whether lane connectivity and speed limits are present (false for tf.Example input).
     pub has_lane_connectivity: bool,
 }
 
@@ -76,14 +88,21 @@ impl ScenarioSummary {
 /// One file: its record status and the summaries of the scenarios it held.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FileSummary {
+    /// The file read.
     pub path: PathBuf,
+    /// Records framed, CRC-checked and decoded.
     pub records_ok: u64,
+    /// Records that failed (CRC, framing or decode).
     pub records_bad: u64,
+    /// Of the bad records, those that failed a CRC or framing check.
     pub crc_failures: u64,
+    /// Of the bad records, those whose payload did not decode.
     pub decode_failures: u64,
+    /// Reading stopped before the file's end (framing lost, I/O error, strict mode).
     pub stopped_early: bool,
     /// The errors met, as messages (each names file, record and offset).
     pub errors: Vec<String>,
+    /// Summaries of the scenarios decoded, in file order.
     pub scenarios: Vec<ScenarioSummary>,
 }
 

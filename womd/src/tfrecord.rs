@@ -37,8 +37,11 @@ pub fn masked_crc32c(data: &[u8]) -> u32 {
 /// Where a record sits: file, 0-based record index, byte offset of its frame.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize)]
 pub struct RecordLocation {
+    /// The file (`<memory>` for in-memory bytes).
     pub path: PathBuf,
+    /// 0-based index of the record in the file.
     pub index: u64,
+    /// Byte offset of the record's frame (its length field) in the file.
     pub offset: u64,
 }
 
@@ -68,7 +71,9 @@ impl std::fmt::Display for RecordLocation {
 /// One record's payload with its location.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Record {
+    /// Where the record was read.
     pub location: RecordLocation,
+    /// The payload bytes (CRC-checked).
     pub data: Vec<u8>,
 }
 

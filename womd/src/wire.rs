@@ -21,7 +21,12 @@ pub enum WireProblem {
     /// A varint longer than 10 bytes, or one that overflows 64 bits.
     VarintOverflow,
     /// A fixed-width value or length-delimited field runs past the end of its message.
-    Truncated { needed: u64, available: usize },
+    Truncated {
+        /// Bytes the value needs.
+        needed: u64,
+        /// Bytes left in the message.
+        available: usize,
+    },
     /// A field key above `u32::MAX`.
     KeyTooLarge(u64),
     /// Wire type 6 or 7.
@@ -29,9 +34,20 @@ pub enum WireProblem {
     /// Field number 0.
     ZeroFieldNumber,
     /// A known field with a wire type its declared type cannot have.
-    WrongWireType { expected: &'static str, found: u8 },
+    WrongWireType {
+        /// Name of the wire type the declared type needs (`varint`, `fixed64`,
+        /// `length-delimited`, ...).
+        expected: &'static str,
+        /// The wire type found (0–5).
+        found: u8,
+    },
     /// A packed run whose length is not a multiple of the element width.
-    PackedLength { len: usize, width: usize },
+    PackedLength {
+        /// Length of the packed run in bytes.
+        len: usize,
+        /// Width of one element in bytes.
+        width: usize,
+    },
     /// An end-group key with no open group, or closing a different one.
     UnmatchedEndGroup(u32),
     /// A group that is not closed before the end of its message.
@@ -125,6 +141,7 @@ impl WireError {
         self
     }
 
+    /// What is wrong with the bytes.
     pub fn problem(&self) -> &WireProblem {
         &self.0.problem
     }

@@ -55,14 +55,24 @@ impl Protocol {
 /// The nine metrics of the published table, in its column order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Metric {
+    /// The SDC collides with another object at a scored step (episode flag; % in tables).
     CollisionRate,
+    /// The SDC leaves the road at a scored step (episode flag; % in tables).
     OffroadRate,
+    /// Neither collision nor off-road, and no failure (episode flag; % in tables).
     SuccessRate,
+    /// How far the SDC got from its t = 10 position (m): along its logged path under `waymax`,
+    /// in a straight line under `study`.
     Progression,
+    /// Distance from the SDC's final position to its last logged position (m).
     DistToGoal,
+    /// Mean distance from the SDC to its logged path over the scored steps (m).
     RouteAdherence,
+    /// Largest |jerk| of the SDC's speed over the scored steps (m/s³).
     MaxJerk,
+    /// Largest lateral acceleration over the scored steps (m/s²).
     MaxLatAccel,
+    /// The SDC runs a red light (episode flag; % in tables).
     RedLightViolation,
 }
 
@@ -161,9 +171,11 @@ pub type MetricValues = [Option<f64>; 9];
 /// A finished (or partly simulated) episode as the metrics read it.
 #[derive(Debug, Clone, Copy)]
 pub struct EpisodeView<'a> {
+    /// The scene the episode ran on: objects, roadgraph, signals and the log.
     pub scene: &'a Scene,
     /// The simulated trajectory `[N, T]`, steps 0..=10 copied from the log.
     pub sim: &'a Trajectory,
+    /// The scenario's map as the metrics read it.
     pub map: &'a MapInfo,
 }
 
@@ -197,8 +209,11 @@ impl EpisodeView<'_> {
 /// Per-step flags of one protocol (index = timestep; false outside the scored steps).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepFlags {
+    /// Whether the protocol flags a collision of the SDC at each step.
     pub collision: Vec<bool>,
+    /// Whether the protocol flags the SDC off-road at each step.
     pub offroad: Vec<bool>,
+    /// Whether the protocol flags a red-light violation at each step.
     pub red_light: Vec<bool>,
 }
 
@@ -254,7 +269,9 @@ impl OffroadClauses {
 /// One protocol's result on one episode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProtocolResult {
+    /// The nine metric values of the episode under this protocol.
     pub values: MetricValues,
+    /// The per-step flags (for the rollout logs).
     pub steps: StepFlags,
     /// Whether the SDC is at fault for its first collision ([`attribution`]); `None`
     /// without a collision.

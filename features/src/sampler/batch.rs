@@ -12,7 +12,9 @@ use crate::store::Dataset;
 /// `masks[k]` is `[B, KEYS[k].rows]` (1 valid, 0 padding), all contiguous row-major f32.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObsBatch {
+    /// Per key `k`, the features `[B, KEYS[k].shape…]`.
     pub features: [Vec<f32>; KEYS.len()],
+    /// Per key `k`, the row masks `[B, KEYS[k].rows]`.
     pub masks: [Vec<f32>; KEYS.len()],
 }
 

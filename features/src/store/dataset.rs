@@ -15,6 +15,7 @@ use crate::error::{io_err, FeaturesError, Result};
 /// One scenario of the store.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ScenarioEntry {
+    /// Scenario id.
     pub id: String,
     /// Whether it is a training scenario.
     pub train: bool,
@@ -31,14 +32,18 @@ pub struct ScenarioEntry {
 /// Where a transition's record lies; its next observation is the following record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TransitionLoc {
+    /// Shard holding the record.
     pub shard: u32,
+    /// Index of the record in that shard.
     pub record: u32,
 }
 
 /// A transition's two records: the step t (with action and reward) and step t+1.
 #[derive(Debug, Clone, Copy)]
 pub struct TransitionRef<'a> {
+    /// The record of step t: observation, action, reward and components.
     pub current: RecordRef<'a>,
+    /// The record of step t+1: the next observation.
     pub next: RecordRef<'a>,
 }
 

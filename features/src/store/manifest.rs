@@ -26,8 +26,11 @@ pub struct ShardEntry {
     pub meta_file: String,
     /// Statistics sums (binary f64).
     pub stats_file: String,
+    /// Scenarios in the shard.
     pub num_scenarios: usize,
+    /// Records (stored steps) in the shard.
     pub num_records: u64,
+    /// Records that start a transition.
     pub num_transitions: u64,
 }
 
@@ -35,6 +38,7 @@ pub struct ShardEntry {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Manifest {
+    /// On-disk format version ([`FORMAT_VERSION`] when written).
     pub format_version: u32,
     /// Hash of everything that determines the bytes of the store (hex).
     pub config_hash: String,
@@ -50,6 +54,7 @@ pub struct Manifest {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioMeta {
+    /// Scenario id.
     pub id: String,
     /// Whether the scenario belongs to the training set (its states enter the statistics).
     pub train: bool,
@@ -63,7 +68,9 @@ pub struct ScenarioMeta {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShardMeta {
+    /// Name of the input unit the shard was built from.
     pub unit: String,
+    /// The shard's scenarios, in record order.
     pub scenarios: Vec<ScenarioMeta>,
 }
 

@@ -131,8 +131,11 @@ pub fn build_part(
 /// What a merge put together.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct MergeReport {
+    /// Part stores merged.
     pub parts: usize,
+    /// Scenarios in the merged store.
     pub scenarios: usize,
+    /// Records in the merged store.
     pub records: u64,
 }
 

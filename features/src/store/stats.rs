@@ -38,6 +38,7 @@ pub fn from_fixed(v: i128) -> f64 {
 /// Merge-able exact sums per feature element.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StatSums {
+    /// Number of valid values added, per element.
     pub count: Vec<u64>,
     /// Σ v in fixed point ([`to_fixed`]).
     pub sum: Vec<i128>,
@@ -58,7 +59,9 @@ impl Default for StatSums {
 /// Mean and standard deviation per feature element.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Normalization {
+    /// Mean per element (0 where never valid).
     pub mean: Vec<f32>,
+    /// Population standard deviation per element (1 where never valid or below [`MIN_STD`]).
     pub std: Vec<f32>,
     /// Valid entries each element's statistics rest on.
     pub count: Vec<f64>,

@@ -51,6 +51,7 @@ pub trait ScenarioSource: Sync {
 /// In-memory units, for tests and small runs.
 #[derive(Debug, Clone, Default)]
 pub struct VecSource {
+    /// `(unit name, scenarios)` pairs, one per unit, in unit order.
     pub units: Vec<(String, Vec<Scenario>)>,
 }
 
@@ -75,6 +76,7 @@ impl ScenarioSource for VecSource {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StoreConfig {
+    /// Reward weights and normalisers.
     pub reward: RewardConfig,
     /// Training scenario ids (their states enter the statistics); `None` = every scenario.
     pub train_scenarios: Option<BTreeSet<String>>,
@@ -124,6 +126,7 @@ impl StoreConfig {
 /// Build progress, reported after every scenario and every shard.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Progress {
+    /// Input units in the build (one shard each).
     pub units_total: usize,
     /// Units finished, skipped ones included.
     pub units_done: usize,

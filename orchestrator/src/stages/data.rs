@@ -293,31 +293,71 @@ pub fn sample_scenarios(
     load_scenarios(files, &chosen.into_iter().collect(), opts)
 }
 
-/// The scenarios of `ids`, read from `files` with `opts`, in sorted id order.
+/// The scenarios `ids` of `files`, one at a time in file order (records of other
+/// scenarios are passed over by id, before they are decoded), so a caller that scores them
+/// one by one holds one chunk, not the corpus; finish with [`ScenarioStream::check_complete`].
+pub struct ScenarioStream {
+    reader: womd::ScenarioReader,
+    wanted: std::sync::Arc<BTreeSet<String>>,
+    found: usize,
+}
+
+impl ScenarioStream {
+    /// Streams the scenarios `ids` of `files`.
+    pub fn new(files: &[PathBuf], ids: &BTreeSet<String>, opts: ReadOptions) -> Self {
+        let wanted = std::sync::Arc::new(ids.clone());
+        let filter = std::sync::Arc::clone(&wanted);
+        let keep = move |id: &str| filter.contains(id);
+        Self {
+            reader: read_scenarios(files, opts).with_id_filter(std::sync::Arc::new(keep)),
+            wanted,
+            found: 0,
+        }
+    }
+
+    /// An error unless every asked-for scenario was read.
+    pub fn check_complete(&self) -> anyhow::Result<()> {
+        if self.found != self.wanted.len() {
+            bail!(
+                "found {} of the {} scenarios asked for",
+                self.found,
+                self.wanted.len()
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Iterator for ScenarioStream {
+    type Item = Result<Scenario, womd::WomdError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            match self.reader.next()? {
+                Err(e) => return Some(Err(e)),
+                Ok((_, s)) if self.wanted.contains(&s.id) => {
+                    self.found += 1;
+                    return Some(Ok(s));
+                }
+                Ok(_) => {}
+            }
+        }
+    }
+}
+
+/// The scenarios `ids` of `files`, sorted by id; an error unless all are found.
 pub fn load_scenarios(
     files: &[PathBuf],
     ids: &BTreeSet<String>,
     opts: ReadOptions,
 ) -> anyhow::Result<Vec<Scenario>> {
+    let mut stream = ScenarioStream::new(files, ids, opts);
     let mut out = Vec::with_capacity(ids.len());
-    // Records of other scenarios are passed over by id, before they are decoded.
-    let wanted = std::sync::Arc::new(ids.clone());
-    let keep = move |id: &str| wanted.contains(id);
-    let reader = read_scenarios(files, opts).with_id_filter(std::sync::Arc::new(keep));
-    for item in reader {
-        let (_, s) = item.context("reading scenarios")?;
-        if ids.contains(&s.id) {
-            out.push(s);
-        }
+    for s in stream.by_ref() {
+        out.push(s.context("reading scenarios")?);
     }
+    stream.check_complete()?;
     out.sort_by(|a, b| a.id.cmp(&b.id));
-    if out.len() != ids.len() {
-        bail!(
-            "found {} of the {} scenarios asked for",
-            out.len(),
-            ids.len()
-        );
-    }
     Ok(out)
 }
 

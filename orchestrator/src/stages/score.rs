@@ -10,7 +10,7 @@ use scoring::{
 };
 use scoring::{ScoutMembership, ScoutPredictions, TransitionKeys};
 
-use super::data::{load_scenarios, Index};
+use super::data::{Index, ScenarioStream};
 use super::{is_done, json, mark_done, stable_hash, stage_dir};
 use crate::progress;
 
@@ -83,12 +83,17 @@ pub fn heuristic_of(
     keys: &TransitionKeys,
     cfg: &ScoringConfig,
 ) -> anyhow::Result<ScoreSet> {
-    let scenarios = load_scenarios(&index.files, ids, index.read_options())?;
-    Ok(scoring::score_heuristic(
-        scenarios.into_iter().map(Ok),
+    // Streamed: the scorer holds one chunk of scenarios at a time, not the corpus.
+    let mut stream = ScenarioStream::new(&index.files, ids, index.read_options());
+    let set = scoring::score_heuristic(
+        stream
+            .by_ref()
+            .map(|s| s.map_err(scoring::ScoringError::from)),
         keys,
         &cfg.heuristic,
-    )?)
+    )?;
+    stream.check_complete()?;
+    Ok(set)
 }
 
 /// The families to compute: the hybrid needs the other three.

@@ -18,7 +18,9 @@ pub use sim::geometry::wrap_angle as wrap_f64;
 /// tf.Example input the polylines are the ones rebuilt from roadgraph samples).
 #[derive(Debug, Clone)]
 pub struct MapGrids {
+    /// Segments of the road-edge polylines (off-road proximity).
     pub road_edges: SegmentGrid,
+    /// Segments of the lane-centre polylines (lane deviation).
     pub lanes: SegmentGrid,
 }
 

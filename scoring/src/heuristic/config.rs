@@ -9,10 +9,15 @@ use crate::error::{Result, ScoringError};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HeuristicWeights {
+    /// Weight of volatility (SDC jerk and yaw acceleration); default 0.40.
     pub volatility: f64,
+    /// Weight of interaction with other agents; default 0.05.
     pub interaction: f64,
+    /// Weight of off-road proximity; default 0.05.
     pub offroad: f64,
+    /// Weight of lane deviation; default 0.47.
     pub lane: f64,
+    /// Weight of agent density; default 0.03.
     pub density: f64,
 }
 
@@ -45,6 +50,7 @@ impl HeuristicWeights {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HeuristicConfig {
+    /// Component weights of CQL-H and CQL-HS.
     pub weights: HeuristicWeights,
     /// Jerk normaliser j_n (m/s³).
     pub jerk_norm_mps3: f64,

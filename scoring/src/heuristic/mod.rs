@@ -55,6 +55,7 @@ pub fn aggregate(steps: &[Option<Components>], cfg: &HeuristicConfig) -> Compone
 /// One scenario's heuristic scores at every step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioHeuristic {
+    /// The scenario id.
     pub id: String,
     /// Components per step (`None` where the SDC is invalid).
     pub steps: Vec<Option<Components>>,

@@ -97,6 +97,7 @@ pub struct StepBoxes {
 }
 
 impl StepBoxes {
+    /// Collects the boxes and speeds of the objects valid at `state`'s current step.
     pub fn of(state: &SimState) -> Self {
         let (sim, t) = (&state.sim, state.timestep);
         let boxes = (0..sim.num_objects)

@@ -70,7 +70,9 @@ impl BatchPolicy for ConstantVelocityPolicy {
 /// for every episode); steps past its end get zero actions.
 #[derive(Debug, Clone, Default)]
 pub struct ScriptedPolicy {
+    /// The actions, one per step from `start_timestep` on.
     pub actions: Vec<Action>,
+    /// The step at which `actions[0]` is applied.
     pub start_timestep: usize,
 }
 

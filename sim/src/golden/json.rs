@@ -6,8 +6,11 @@ use crate::error::{Result, SimError};
 
 /// A JSON value plus the file and key path it came from, for error messages.
 pub struct Field<'a> {
+    /// The golden file's path, as given to the check.
     pub file: &'a str,
+    /// Key path from the root (`a.b[3]`; empty at the root).
     pub path: String,
+    /// The value at `path`.
     pub value: &'a Value,
 }
 
@@ -44,25 +47,30 @@ impl<'a> Field<'a> {
         self.get(key).is_ok()
     }
 
+    /// The value as a number.
     pub fn as_f64(&self) -> Result<f64> {
         self.value.as_f64().ok_or_else(|| self.err("not a number"))
     }
 
+    /// The value as a number, cast to `f32`.
     pub fn as_f32(&self) -> Result<f32> {
         Ok(self.as_f64()? as f32)
     }
 
+    /// The value as an integer.
     pub fn as_i64(&self) -> Result<i64> {
         self.value
             .as_i64()
             .ok_or_else(|| self.err("not an integer"))
     }
 
+    /// The value as a non-negative integer.
     pub fn as_usize(&self) -> Result<usize> {
         let v = self.as_i64()?;
         usize::try_from(v).map_err(|_| self.err(format!("negative size {v}")))
     }
 
+    /// The value as a boolean (`true`/`false` or the integers 0/1).
     pub fn as_bool(&self) -> Result<bool> {
         match self.value {
             Value::Bool(b) => Ok(*b),
@@ -74,10 +82,12 @@ impl<'a> Field<'a> {
         }
     }
 
+    /// The value as a string.
     pub fn as_str(&self) -> Result<&'a str> {
         self.value.as_str().ok_or_else(|| self.err("not a string"))
     }
 
+    /// The value as an array.
     pub fn as_array(&self) -> Result<&'a Vec<Value>> {
         self.value
             .as_array()
@@ -127,10 +137,12 @@ impl<'a> Field<'a> {
         self.flat(shape, &|f| f.as_f64())
     }
 
+    /// An integer array of `shape`, flattened row-major.
     pub fn i64s(&self, shape: &[usize]) -> Result<Vec<i64>> {
         self.flat(shape, &|f| f.as_i64())
     }
 
+    /// A boolean array of `shape` (booleans or 0/1), flattened row-major.
     pub fn bools(&self, shape: &[usize]) -> Result<Vec<bool>> {
         self.flat(shape, &|f| f.as_bool())
     }

@@ -13,7 +13,9 @@ const MAX_EXAMPLES: usize = 5;
 /// `|got − expected| ≤ max(abs, rel·|expected|)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerance {
+    /// Absolute tolerance.
     pub abs: f64,
+    /// Relative tolerance, a fraction of `|expected|`.
     pub rel: f64,
     /// Compare as angles (difference wrapped to [0, π]).
     pub angular: bool,
@@ -57,12 +59,18 @@ impl Tolerance {
 /// The result of one field's comparison.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
+    /// A float field, compared entry by entry within a [`Tolerance`].
     Continuous {
+        /// The tolerance applied.
         tolerance: Tolerance,
+        /// The largest error seen (wrapped angular difference when `tolerance.angular`).
         worst_abs: f64,
+        /// Where `worst_abs` occurred (empty while every entry matched exactly).
         worst_at: String,
+        /// Entries outside the tolerance (these fail the check).
         failures: usize,
     },
+    /// A boolean field, compared for equality.
     Binary {
         /// Disagreements on unlabelled entries (these fail the check).
         disagree: usize,
@@ -76,15 +84,18 @@ pub enum Outcome {
 /// One compared field.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FieldCheck {
+    /// The field's name, its key path in the golden file (e.g. `inverse_action.accel`).
     pub field: String,
     /// Entries compared.
     pub count: usize,
+    /// The comparison's result.
     pub outcome: Outcome,
     /// A few failing locations.
     pub examples: Vec<String>,
 }
 
 impl FieldCheck {
+    /// Whether the field passed: no failures (continuous) or no unlabelled disagreements (binary).
     pub fn passed(&self) -> bool {
         match &self.outcome {
             Outcome::Continuous { failures, .. } => *failures == 0,
@@ -196,8 +207,11 @@ impl FieldCheck {
 /// The report of one golden file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GoldenReport {
+    /// The golden file's path.
     pub path: String,
+    /// The file's `case` key (e.g. `geometry_cases`).
     pub case: String,
+    /// One check per compared field, in the order compared.
     pub checks: Vec<FieldCheck>,
 }
 

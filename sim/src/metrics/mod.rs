@@ -13,16 +13,22 @@ use crate::state::SimState;
 /// A metric's value and validity per object `[N]` at one step.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct MetricResult {
+    /// The metric per object (1.0/0.0 for the binary metrics, metres for log divergence).
     pub value: Vec<f32>,
+    /// Whether the value counts, by the metric's own rule (offroad's is always true).
     pub valid: Vec<bool>,
 }
 
 /// The per-step metrics, by Waymax's names (`metrics/metric_factory.py`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum SimMetric {
+    /// `log_divergence`: xy distance to the logged position, metres.
     LogDivergence,
+    /// `overlap`: 1 if the object's box overlaps another valid object's box.
     Overlap,
+    /// `offroad`: 1 if a box corner lies to the right of its nearest road edge.
     Offroad,
+    /// `kinematic_infeasibility`: 1 if the unclipped inverse action of t−1 → t exceeds the bounds.
     KinematicInfeasibility,
 }
 
@@ -76,6 +82,7 @@ impl MetricSet {
         Self(set)
     }
 
+    /// Whether `m` is in the set.
     pub const fn contains(self, m: SimMetric) -> bool {
         self.0[m.index()]
     }
@@ -92,6 +99,7 @@ impl MetricSet {
 /// metric was not computed).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepMetrics {
+    /// The step the metrics were computed at.
     pub timestep: usize,
     results: [Option<MetricResult>; 4],
     /// The unclipped inverse actions kinematic_infeasibility tested, `[N]`.

@@ -15,6 +15,7 @@ use crate::state::Trajectory;
 /// A box with its heading's cosine/sine and corners precomputed.
 #[derive(Debug, Clone, Copy)]
 pub struct PreparedBox {
+    /// The box itself.
     pub b: Box2,
     c: f32,
     s: f32,
@@ -69,6 +70,11 @@ impl PreparedBox {
 
     /// Whether the circumscribed circles are so far apart that no float32 rounding can
     /// make the separating-axis test report overlap.
+    /// Whether the sweep can place the box: a finite centre and circumscribed radius.
+    fn sweepable(&self) -> bool {
+        self.b.x.is_finite() && self.b.y.is_finite() && self.radius.is_finite()
+    }
+
     #[inline]
     fn certainly_apart(&self, other: &PreparedBox) -> bool {
         let dx = self.b.x as f64 - other.b.x as f64;
@@ -118,23 +124,79 @@ pub fn has_overlap(a: &Box2, b: &Box2) -> bool {
     has_overlap_prepared(&PreparedBox::new(*a), &PreparedBox::new(*b))
 }
 
-/// The overlap metric of every object at step `t`.
+/// The overlap metric of every object at step `t` (value 1.0 where its box overlaps a
+/// valid other's). Pairs are found by a sweep along x: boxes sorted by centre x, each
+/// tested only against those whose centre lies within the widest reach any pair could
+/// have (the circumscribed-circle prefilter's, with room for rounding), so a step costs about
+/// N log N plus the close pairs rather than N²; a pair the sweep skips is one the all-pairs
+/// test would have ruled apart, so the result is the same ([`overlap_all_pairs`]).
 pub fn overlap(traj: &Trajectory, t: usize) -> MetricResult {
+    let (boxes, valid) = prepared(traj, t);
+    let n = boxes.len();
+    let mut hit = vec![false; n];
+    let test = |i: usize, j: usize, hit: &mut [bool]| {
+        let gains_i = valid[j] && !hit[i];
+        let gains_j = valid[i] && !hit[j];
+        if (gains_i || gains_j) && has_overlap_prepared(&boxes[i], &boxes[j]) {
+            // i counts j only if j is valid, and vice versa.
+            hit[i] |= valid[j];
+            hit[j] |= valid[i];
+        }
+    };
+    // Boxes with a non-finite centre or size take the all-pairs test (they never
+    // overlap, but the sweep's bound is not defined for them).
+    let (regular, irregular): (Vec<usize>, Vec<usize>) =
+        (0..n).partition(|&o| boxes[o].sweepable());
+    for &i in &irregular {
+        for j in 0..n {
+            if j != i {
+                test(i, j, &mut hit);
+            }
+        }
+    }
+    let mut order = regular;
+    order.sort_by(|&a, &b| boxes[a].b.x.total_cmp(&boxes[b].b.x));
+    let (max_radius, max_coord) = order.iter().fold((0.0f64, 0.0f64), |(r, c), &o| {
+        let b = &boxes[o];
+        (r.max(b.radius), c.max(b.b.x.abs().max(b.b.y.abs()) as f64))
+    });
+    for (k, &i) in order.iter().enumerate() {
+        // The largest reach of i with any box, a hair wider than certainly_apart's so
+        // rounding in its squared distances cannot matter.
+        let reach = (boxes[i].radius + max_radius + 1e-3 + 1e-5 * max_coord) * (1.0 + 1e-9) + 1e-9;
+        let xi = boxes[i].b.x as f64;
+        for &j in &order[k + 1..] {
+            if boxes[j].b.x as f64 - xi > reach {
+                break;
+            }
+            test(i, j, &mut hit);
+        }
+    }
+    MetricResult {
+        value: hit.iter().map(|&h| if h { 1.0 } else { 0.0 }).collect(),
+        valid,
+    }
+}
+
+/// The step's prepared boxes and validity, per object.
+fn prepared(traj: &Trajectory, t: usize) -> (Vec<PreparedBox>, Vec<bool>) {
     let n = traj.num_objects;
-    let boxes: Vec<PreparedBox> = (0..n)
+    let boxes = (0..n)
         .map(|o| PreparedBox::new(traj.box_at(o, t)))
         .collect();
-    let valid: Vec<bool> = (0..n).map(|o| traj.valid[traj.idx(o, t)]).collect();
+    let valid = (0..n).map(|o| traj.valid[traj.idx(o, t)]).collect();
+    (boxes, valid)
+}
+
+/// [`overlap`] by testing every pair (Waymax's N² formulation): the reference the sweep
+/// is checked against.
+pub fn overlap_all_pairs(traj: &Trajectory, t: usize) -> MetricResult {
+    let (boxes, valid) = prepared(traj, t);
+    let n = boxes.len();
     let mut hit = vec![false; n];
     for i in 0..n {
         for j in i + 1..n {
-            let gains_i = valid[j] && !hit[i];
-            let gains_j = valid[i] && !hit[j];
-            if !(gains_i || gains_j) {
-                continue;
-            }
             if has_overlap_prepared(&boxes[i], &boxes[j]) {
-                // i counts j only if j is valid, and vice versa.
                 hit[i] |= valid[j];
                 hit[j] |= valid[i];
             }
@@ -210,5 +272,47 @@ mod tests {
         tr.valid[i] = false;
         let r = overlap(&tr, 0);
         assert_eq!(r.value, vec![0.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn the_sweep_finds_exactly_the_pairs_of_the_all_pairs_test() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for case in 0..300 {
+            let n = rng.gen_range(1..160);
+            let mut tr = Trajectory::filled_invalid(n, 1);
+            // Crowded, spread and far-from-origin scenes; boxes of cars to buses.
+            let spread = [5.0f32, 60.0, 400.0][case % 3];
+            let origin = if case % 5 == 0 { 4.0e5 } else { 0.0 };
+            for o in 0..n {
+                let i = tr.idx(o, 0);
+                if rng.gen_bool(0.1) {
+                    continue; // padding: the −1 box, invalid
+                }
+                tr.x[i] = origin + rng.gen_range(-spread..spread);
+                tr.y[i] = origin + rng.gen_range(-spread..spread) * 0.2;
+                tr.yaw[i] = rng.gen_range(-3.2..3.2);
+                tr.length[i] = rng.gen_range(0.5..18.0);
+                tr.width[i] = rng.gen_range(0.5..3.0);
+                tr.valid[i] = rng.gen_bool(0.9);
+                if rng.gen_bool(0.02) {
+                    tr.x[i] = f32::NAN;
+                }
+                if rng.gen_bool(0.02) {
+                    tr.length[i] = f32::INFINITY;
+                }
+            }
+            // Touching pairs: a copy of a box shifted by exactly its length.
+            if n >= 2 && tr.valid[tr.idx(0, 0)] {
+                let (a, b) = (tr.idx(0, 0), tr.idx(1, 0));
+                tr.y[b] = tr.y[a];
+                tr.yaw[b] = 0.0;
+                tr.yaw[a] = 0.0;
+                tr.width[b] = tr.width[a];
+                tr.length[b] = tr.length[a];
+                tr.x[b] = tr.x[a] + tr.length[a];
+            }
+            assert_eq!(overlap(&tr, 0), overlap_all_pairs(&tr, 0), "case {case}");
+        }
     }
 }
