@@ -70,8 +70,7 @@ pub fn reproducible_math() {
 }
 
 /// Fixed glibc malloc thresholds, so the few-MB buffers of a batch (the tensors and gathered
-/// observations of scout training and prediction, evaluation's policy batches) stay in the
-/// heap between batches. glibc maps every block over its mmap threshold (128 KiB until a
+/// observations of scout training and prediction) stay in the heap between batches. glibc maps every block over its mmap threshold (128 KiB until a
 /// larger block is freed, which raises it) straight from the kernel and unmaps it on free,
 /// so each batch was faulted in and zeroed anew: on 2,000 synthetic scenarios the score
 /// stage spent 41 s of 75 in the kernel, where a process that had happened to free a large

@@ -15,12 +15,11 @@ use std::time::Instant;
 
 use eval::backend::{rollout_batch, StepBackend};
 use py_eval::{PyEvalError, PythonChoice, WaymaxBackend};
-use sim::grid_scene::{grid_scene, steady_policy};
+use sim::grid_scene::{
+    grid_scene, steady_policy, GROWTH_OBJECTS as OBJECTS, GROWTH_POINTS as POINTS,
+};
 use sim::metrics::MetricSet;
 use sim::rollout::RolloutConfig;
-
-const OBJECTS: [usize; 3] = [32, 128, 512];
-const POINTS: [usize; 3] = [5_000, 20_000, 80_000];
 
 /// ms per step of one rollout, compilation left out.
 fn time_step(backend: &mut WaymaxBackend, n: usize, p: usize, cfg: &RolloutConfig) -> f64 {

@@ -15,12 +15,11 @@ use std::sync::Arc;
 mod common;
 
 use common::measure;
-use sim::grid_scene::{grid_scene, steady_policy};
+use sim::grid_scene::{
+    grid_scene, steady_policy, GROWTH_OBJECTS as OBJECTS, GROWTH_POINTS as POINTS,
+};
 use sim::metrics::{MetricSet, SimMetric};
 use sim::rollout::{rollout_sequential, RolloutConfig};
-
-const OBJECTS: [usize; 3] = [32, 128, 512];
-const POINTS: [usize; 3] = [5_000, 20_000, 80_000];
 
 struct Row {
     metrics: &'static str,

@@ -33,6 +33,11 @@ const SPEED_MPS: f32 = 10.0;
 const START_SPAN_M: (f32, f32) = (10.0, 140.0);
 const TRAFFIC_LIGHT_SLOTS: usize = 16;
 
+/// The object counts N the growth benches sweep (native and real Waymax alike).
+pub const GROWTH_OBJECTS: [usize; 3] = [32, 128, 512];
+/// The roadgraph point counts P the growth benches sweep.
+pub const GROWTH_POINTS: [usize; 3] = [5_000, 20_000, 80_000];
+
 /// A scene of `objects` vehicles (object 0 is the SDC) and exactly `roadgraph_points` map
 /// samples, with a 91-step log; the same arguments give the same scene.
 pub fn grid_scene(objects: usize, roadgraph_points: usize) -> Result<Scene> {

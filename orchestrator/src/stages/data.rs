@@ -298,30 +298,29 @@ pub fn sample_scenarios(
 /// one by one holds one chunk, not the corpus; finish with [`ScenarioStream::check_complete`].
 pub struct ScenarioStream {
     reader: womd::ScenarioReader,
-    wanted: std::sync::Arc<BTreeSet<String>>,
+    asked: usize,
     found: usize,
 }
 
 impl ScenarioStream {
     /// Streams the scenarios `ids` of `files`.
     pub fn new(files: &[PathBuf], ids: &BTreeSet<String>, opts: ReadOptions) -> Self {
-        let wanted = std::sync::Arc::new(ids.clone());
-        let filter = std::sync::Arc::clone(&wanted);
-        let keep = move |id: &str| filter.contains(id);
+        let wanted = ids.clone();
+        let keep = move |id: &str| wanted.contains(id);
         Self {
             reader: read_scenarios(files, opts).with_id_filter(std::sync::Arc::new(keep)),
-            wanted,
+            asked: ids.len(),
             found: 0,
         }
     }
 
     /// An error unless every asked-for scenario was read.
     pub fn check_complete(&self) -> anyhow::Result<()> {
-        if self.found != self.wanted.len() {
+        if self.found != self.asked {
             bail!(
                 "found {} of the {} scenarios asked for",
                 self.found,
-                self.wanted.len()
+                self.asked
             );
         }
         Ok(())
@@ -331,17 +330,11 @@ impl ScenarioStream {
 impl Iterator for ScenarioStream {
     type Item = Result<Scenario, womd::WomdError>;
 
+    /// The reader's id filter yields only asked-for scenarios.
     fn next(&mut self) -> Option<Self::Item> {
-        loop {
-            match self.reader.next()? {
-                Err(e) => return Some(Err(e)),
-                Ok((_, s)) if self.wanted.contains(&s.id) => {
-                    self.found += 1;
-                    return Some(Ok(s));
-                }
-                Ok(_) => {}
-            }
-        }
+        let item = self.reader.next()?.map(|(_, s)| s);
+        self.found += usize::from(item.is_ok());
+        Some(item)
     }
 }
 

@@ -129,7 +129,7 @@ pub fn has_overlap(a: &Box2, b: &Box2) -> bool {
 /// tested only against those whose centre lies within the widest reach any pair could
 /// have (the circumscribed-circle prefilter's, with room for rounding), so a step costs about
 /// N log N plus the close pairs rather than N²; a pair the sweep skips is one the all-pairs
-/// test would have ruled apart, so the result is the same ([`overlap_all_pairs`]).
+/// test would have ruled apart, so the result is the same (a test checks it against all pairs).
 pub fn overlap(traj: &Trajectory, t: usize) -> MetricResult {
     let (boxes, valid) = prepared(traj, t);
     let n = boxes.len();
@@ -188,29 +188,29 @@ fn prepared(traj: &Trajectory, t: usize) -> (Vec<PreparedBox>, Vec<bool>) {
     (boxes, valid)
 }
 
-/// [`overlap`] by testing every pair (Waymax's N² formulation): the reference the sweep
-/// is checked against.
-pub fn overlap_all_pairs(traj: &Trajectory, t: usize) -> MetricResult {
-    let (boxes, valid) = prepared(traj, t);
-    let n = boxes.len();
-    let mut hit = vec![false; n];
-    for i in 0..n {
-        for j in i + 1..n {
-            if has_overlap_prepared(&boxes[i], &boxes[j]) {
-                hit[i] |= valid[j];
-                hit[j] |= valid[i];
-            }
-        }
-    }
-    MetricResult {
-        value: hit.iter().map(|&h| if h { 1.0 } else { 0.0 }).collect(),
-        valid,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`overlap`] by testing every pair (Waymax's N² formulation): the reference the sweep
+    /// is checked against.
+    fn overlap_all_pairs(traj: &Trajectory, t: usize) -> MetricResult {
+        let (boxes, valid) = prepared(traj, t);
+        let n = boxes.len();
+        let mut hit = vec![false; n];
+        for i in 0..n {
+            for j in i + 1..n {
+                if has_overlap_prepared(&boxes[i], &boxes[j]) {
+                    hit[i] |= valid[j];
+                    hit[j] |= valid[i];
+                }
+            }
+        }
+        MetricResult {
+            value: hit.iter().map(|&h| if h { 1.0 } else { 0.0 }).collect(),
+            valid,
+        }
+    }
 
     fn bx(x: f32, y: f32, yaw: f32, length: f32, width: f32) -> Box2 {
         Box2 {
