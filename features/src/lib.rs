@@ -2,7 +2,7 @@
 //!
 //! Inputs are columnar [`womd::Scenario`]s (training) or simulator states (closed-loop
 //! evaluation); outputs are ego-frame state features with masks (method §4), expert
-//! actions and rewards (§5), an on-disk memory-mapped transition store with
+//! actions and rewards (§5), an on-disk transition store (fixed-size records, positioned reads) with
 //! normalisation statistics, and samplers that assemble training batches from it (§7).
 //!
 //! - [`extract::extract`] featurizes "the world at step t" through a [`view::WorldView`]

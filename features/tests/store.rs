@@ -72,8 +72,9 @@ fn every_transition_is_a_contiguous_pair_of_one_scenario() {
         total += steps.num_transitions();
         assert_eq!(e.transitions.len(), steps.num_transitions(), "{}", e.id);
         let mut dones = 0;
+        let mut buf = Vec::new();
         for i in e.transitions.clone() {
-            let tr = ds.transition(i).unwrap();
+            let tr = ds.read_transition(i, &mut buf).unwrap();
             let (cur, next) = (tr.current, tr.next);
             assert!(cur.has_transition());
             assert_eq!(cur.scenario_in_shard(), next.scenario_in_shard());
@@ -121,10 +122,11 @@ fn statistics_cover_valid_training_entries_only() {
     let mask_of = Observation::mask_index_of_feature();
     let mut want = StatSums::default();
     let mut agent_row15_valid = 0.0;
+    let mut buf = Vec::new();
     for e in ds.scenarios().iter().filter(|e| e.train) {
         for r in 0..e.steps.len() {
             let obs = ds
-                .record(e.shard as usize, e.first_record as usize + r)
+                .read_record(e.shard as usize, e.first_record as usize + r, &mut buf)
                 .unwrap()
                 .observation();
             want.add(&obs, &mask_of);
@@ -377,8 +379,9 @@ fn batches_are_deterministic_and_match_records() {
     let mut c = UniformSampler::new(&ds, &train, 4).unwrap();
     c.sample(&ds, &mut bb).unwrap();
     assert_ne!(ba.indices, bb.indices);
+    let mut buf = Vec::new();
     for row in 0..64 {
-        let tr = ds.transition(ba.indices[row]).unwrap();
+        let tr = ds.read_transition(ba.indices[row], &mut buf).unwrap();
         let (obs, next) = (tr.current.observation(), tr.next.observation());
         for (k, key) in KEYS.iter().enumerate() {
             let n = key.len();
@@ -499,4 +502,102 @@ fn parts_merge_into_the_store_one_build_makes() {
         matches!(err, FeaturesError::DuplicateScenario { .. }),
         "{err}"
     );
+}
+
+#[test]
+fn a_shard_cut_short_after_opening_is_a_read_error_naming_the_file_and_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = build(dir.path());
+    let last = ds.num_transitions() - 1;
+    let loc = ds.transition_loc(last);
+    let mut buf = Vec::new();
+    let before = ds
+        .read_transition(0, &mut buf)
+        .unwrap()
+        .current
+        .bytes()
+        .to_vec();
+    let manifest: features::store::manifest::Manifest =
+        features::store::manifest::read_json(&dir.path().join("manifest.json")).unwrap();
+    let file = dir
+        .path()
+        .join(&manifest.shards[loc.shard as usize].records_file);
+    let len = std::fs::metadata(&file).unwrap().len();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&file)
+        .unwrap()
+        .set_len(len / 2)
+        .unwrap();
+    let err = ds.read_transition(last, &mut buf).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, FeaturesError::CorruptStore { .. }), "{text}");
+    assert!(
+        text.contains(&manifest.shards[loc.shard as usize].records_file),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("reading records {}..", loc.record)),
+        "{text}"
+    );
+    // The first transition lies in the half that is left, and reads as before the cut.
+    let after = ds
+        .read_transition(0, &mut buf)
+        .unwrap()
+        .current
+        .bytes()
+        .to_vec();
+    assert_eq!(before, after);
+    assert!(matches!(
+        ds.read_transition(ds.num_transitions(), &mut buf),
+        Err(FeaturesError::IndexOutOfRange { .. })
+    ));
+}
+
+/// Every value of row `r` of a batch, in a fixed order.
+fn batch_row(b: &Batch, r: usize) -> Vec<f32> {
+    let mut v = Vec::new();
+    for (k, key) in KEYS.iter().enumerate() {
+        let (n, m) = (key.len(), key.rows);
+        for o in [&b.obs, &b.next_obs] {
+            v.extend_from_slice(&o.features[k][r * n..(r + 1) * n]);
+            v.extend_from_slice(&o.masks[k][r * m..(r + 1) * m]);
+        }
+    }
+    v.extend_from_slice(&b.actions[2 * r..2 * r + 2]);
+    v.push(b.rewards[r]);
+    v.extend_from_slice(&b.reward_components[6 * r..6 * r + 6]);
+    v.push(b.done[r]);
+    v.push(b.indices[r] as f32);
+    v
+}
+
+#[test]
+fn consecutive_transitions_are_read_in_runs_and_gather_as_one_at_a_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = build(dir.path());
+    let first = ds.scenarios()[0].transitions.clone();
+    let mut buf = Vec::new();
+    // A scenario's transitions in order are one run; the run stops where the next index is
+    // not the next record (a scenario's last record has no transition of its own).
+    let all: Vec<usize> = (0..ds.num_transitions()).collect();
+    let (n, bytes) = ds.read_transition_run(&all, &mut buf).unwrap();
+    assert_eq!(n, first.len());
+    assert_eq!(bytes.len(), (n + 1) * features::store::record::RECORD_BYTES);
+    assert_eq!(ds.read_transition_run(&[0, 2], &mut buf).unwrap().0, 1);
+    assert_eq!(ds.read_transition_run(&[1, 0], &mut buf).unwrap().0, 1);
+    assert!(ds.read_transition_run(&[], &mut buf).is_err());
+    // Gathering runs (the whole store in order, crossing scenarios and shards) gives each
+    // row exactly what gathering that transition alone gives.
+    let mut batch = Batch::new(all.len());
+    batch.gather(&ds, &all).unwrap();
+    let mut single = Batch::new(1);
+    for (r, &i) in all.iter().enumerate() {
+        single.gather(&ds, &[i]).unwrap();
+        assert_eq!(
+            batch_row(&batch, r),
+            batch_row(&single, 0),
+            "transition {i}"
+        );
+    }
 }

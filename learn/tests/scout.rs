@@ -44,7 +44,11 @@ fn a_scout_fits_the_expert_and_keeps_its_best_epoch() {
     let expert: Vec<[f32; 2]> = held_out
         .iter()
         .map(|&i| {
-            let a = ds.transition(i).unwrap().current.action();
+            let a = ds
+                .read_transition(i, &mut Vec::new())
+                .unwrap()
+                .current
+                .action();
             [a.accel, a.curvature]
         })
         .collect();

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, ScoringError};
 use crate::folds::{kfold_splits, random_subset_splits, ScoutMembership, ScoutSplit, SubsetMethod};
 use crate::keys::TransitionKeys;
-use crate::scoreset::{ScenarioRow, ScoreKind, ScoreSet, TimestepRow};
+use crate::scoreset::{ScenarioRow, ScoreKind, ScoreSet, TimestepTable};
 use crate::stats::{clip01, quantile};
 
 /// Width of the action box per dimension: acceleration 12 m/s² (−6…6), curvature 0.6 1/m.
@@ -263,7 +263,7 @@ pub fn score_ensemble(
         voters.insert(id, v);
     }
     // Disagreement per row, rows checked against the keys.
-    let mut timestep = Vec::with_capacity(n);
+    let mut timestep = TimestepTable::with_capacity(COMPONENTS.len(), n);
     let mut train_u = Vec::new();
     let mut votes = Vec::with_capacity(k);
     for (i, (id, t)) in preds.rows.iter().enumerate() {
@@ -281,20 +281,17 @@ pub fn score_ensemble(
         if keys.get(id).is_some_and(|e| e.train) {
             train_u.push(u);
         }
-        timestep.push(TimestepRow {
-            scenario_id: id.clone(),
-            t: *t,
-            score: 0.0,
-            components: vec![u as f32, v.len() as f32],
-        });
+        timestep.push(id, *t, 0.0, &[u as f32, v.len() as f32]);
     }
     let p = quantile(&train_u, cfg.normalise_quantile).ok_or_else(|| ScoringError::Empty {
         context: ctx.into(),
         what: "the P99 of u over training transitions".into(),
     })?;
-    for r in &mut timestep {
-        r.score = normalise(r.components[0] as f64, p) as f32;
-    }
+    let normalised: Vec<f32> = timestep
+        .iter()
+        .map(|r| normalise(r.components[0] as f64, p) as f32)
+        .collect();
+    timestep.scores_mut().copy_from_slice(&normalised);
     let set = ScoreSet {
         kind: ScoreKind::Ensemble,
         config: crate::to_json(cfg)?,
@@ -324,7 +321,7 @@ pub(crate) fn scenario_rows(set: &ScoreSet, keys: &TransitionKeys, q: f64) -> Ve
         .map(|(id, _)| {
             let e: Vec<f64> = by
                 .get(id)
-                .map(|rows| rows.iter().map(|r| r.score as f64).collect())
+                .map(|scores| scores.iter().map(|&s| s as f64).collect())
                 .unwrap_or_default();
             let max = e.iter().copied().fold(0.0, f64::max);
             ScenarioRow {
@@ -461,8 +458,8 @@ mod tests {
         let splits = cfg.scout_splits(&ids).unwrap();
         let m = ScoutMembership::from_splits(&splits);
         let s = score_ensemble(&p, &keys, Some(&m), &cfg).unwrap();
-        for r in &s.timestep {
-            let v = m.out_of_fold(&r.scenario_id);
+        for r in s.timestep.iter() {
+            let v = m.out_of_fold(r.scenario_id);
             assert_eq!(v.len(), 2);
             let want = ((v[0] as f64 - v[1] as f64) * 0.1).powi(2) / 2.0;
             assert!((r.components[0] as f64 - want).abs() < 1e-7);

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, ScoringError};
 use crate::keys::TransitionKeys;
-use crate::scoreset::{ScenarioRow, ScoreKind, ScoreSet, TimestepRow};
+use crate::scoreset::{ScenarioRow, ScoreKind, ScoreSet, TimestepTable};
 use crate::stats::{clip01, MidRankCdf};
 
 /// How the families are combined.
@@ -128,10 +128,7 @@ pub fn score_hybrid(
                 ),
             });
         }
-        keys.check_sorted_timestep(
-            set.timestep.iter().map(|r| (r.scenario_id.as_str(), r.t)),
-            ctx,
-        )?;
+        keys.check_sorted_timestep(set.timestep.keys(), ctx)?;
         keys.check_sorted_scenarios(set.scenario.iter().map(|r| r.scenario_id.as_str()), ctx)?;
         used.push((*set, w));
     }
@@ -162,7 +159,7 @@ pub fn score_hybrid(
     let mut sc_parts = Vec::new();
     for (set, _) in &used {
         ts_parts.push(transform(
-            set.timestep.iter().map(|r| r.score as f64).collect(),
+            set.timestep.scores().iter().map(|&s| s as f64).collect(),
             &train_t,
         )?);
         sc_parts.push(transform(
@@ -180,16 +177,13 @@ pub fn score_hybrid(
                 / wsum,
         )
     };
-    let timestep: Vec<TimestepRow> = keys
-        .transitions()
-        .enumerate()
-        .map(|(i, (id, t, _))| TimestepRow {
-            scenario_id: id.to_string(),
-            t,
-            score: combine(&ts_parts, i) as f32,
-            components: ts_parts.iter().map(|p| p[i] as f32).collect(),
-        })
-        .collect();
+    let mut timestep = TimestepTable::with_capacity(ts_parts.len(), n);
+    let mut components = Vec::with_capacity(ts_parts.len());
+    for (i, (id, t, _)) in keys.transitions().enumerate() {
+        components.clear();
+        components.extend(ts_parts.iter().map(|p| p[i] as f32));
+        timestep.push(id, t, combine(&ts_parts, i) as f32, &components);
+    }
     debug_assert_eq!(timestep.len(), n);
     let scenario: Vec<ScenarioRow> = keys
         .iter()

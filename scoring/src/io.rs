@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{io_err, Result, ScoringError};
 use crate::keys::TransitionKeys;
-use crate::scoreset::{Level, ScenarioRow, ScoreKind, ScoreSet, TimestepRow};
+use crate::scoreset::{Level, ScenarioRow, ScoreKind, ScoreSet, TimestepTable};
 
 /// The `format` string of every score file.
 pub const FORMAT: &str = "criticality-scores";
@@ -124,10 +124,10 @@ pub fn write_score_set(set: &ScoreSet, dir: &Path) -> Result<[PathBuf; 2]> {
         &tp,
         &header(set, Level::Timestep),
         set.timestep.iter().map(|r| RowLine {
-            scenario_id: r.scenario_id.clone(),
+            scenario_id: r.scenario_id.to_string(),
             t: Some(r.t),
             score: r.score,
-            components: r.components.clone(),
+            components: r.components.to_vec(),
         }),
     )?;
     let sp = score_path(dir, set.kind, Level::Scenario);
@@ -198,6 +198,9 @@ pub fn read_score_file(path: &Path) -> Result<ScoreFile> {
                     header.level.name()
                 ),
             ));
+        }
+        if let Some(t) = r.t.filter(|&t| u32::try_from(t).is_err()) {
+            return Err(perr(n, format!("t = {t} beyond any scenario's steps")));
         }
         if !r.score.is_finite() || !(0.0..=1.0).contains(&r.score) {
             return Err(perr(n, format!("score {} outside [0, 1]", r.score)));
@@ -340,6 +343,10 @@ pub fn read_score_set(
             ),
         });
     }
+    let mut timestep = TimestepTable::with_capacity(tf.header.components.len(), tf.rows.len());
+    for (id, t, score, components) in &tf.rows {
+        timestep.push(id, t.unwrap_or(0), *score, components);
+    }
     let set = ScoreSet {
         kind,
         config: tf.header.config.clone(),
@@ -348,16 +355,7 @@ pub fn read_score_set(
         derived: tf.header.derived.clone(),
         timestep_components: tf.header.components.clone(),
         scenario_components: sf.header.components.clone(),
-        timestep: tf
-            .rows
-            .into_iter()
-            .map(|(id, t, score, components)| TimestepRow {
-                scenario_id: id,
-                t: t.unwrap_or(0),
-                score,
-                components,
-            })
-            .collect(),
+        timestep,
         scenario: sf
             .rows
             .into_iter()

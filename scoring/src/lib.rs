@@ -11,7 +11,8 @@
 //! - [`ensemble`]: CQL-E / CQL-ES from scout disagreement; [`folds`] the scouts' splits.
 //! - [`rarity`]: CQL-AR / CQL-ARS from a non-uniform action histogram.
 //! - [`hybrid`]: a combination of the three (beyond the study).
-//! - [`keys`], [`scoreset`], [`io`]: alignment by key, the score type, the files.
+//! - [`keys`], [`scoreset`], [`table`], [`io`]: alignment by key, the score type, its
+//!   columnar timestep rows, the files.
 //! - [`report`], [`events`]: what each score picks.
 #![warn(missing_docs)]
 
@@ -30,6 +31,7 @@ pub mod rarity;
 pub mod report;
 pub mod scoreset;
 pub mod stats;
+pub mod table;
 
 pub use agents::{Agent, AgentDef, Sampling, UnknownAgent, AGENTS};
 pub use config::ScoringConfig;

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, ScoringError};
 use crate::keys::TransitionKeys;
-use crate::scoreset::{ScoreKind, ScoreSet, TimestepRow};
+use crate::scoreset::{ScoreKind, ScoreSet, TimestepTable};
 use crate::stats::clip01;
 
 /// (start, end, step) runs in integer units; consecutive runs share their boundary edge.
@@ -174,9 +174,10 @@ pub struct ActionRow {
 /// The expert actions of a store's transitions (the stored, clipped labels).
 pub fn actions_from_dataset(ds: &features::store::Dataset) -> Result<Vec<ActionRow>> {
     let mut out = Vec::with_capacity(ds.num_transitions());
+    let mut buf = Vec::new();
     for e in ds.scenarios() {
         for i in e.transitions.clone() {
-            let a = ds.transition(i)?.current.action();
+            let a = ds.read_transition(i, &mut buf)?.current.action();
             out.push(ActionRow {
                 scenario_id: e.id.clone(),
                 t: ds.transition_step(i),
@@ -311,22 +312,20 @@ pub fn score_rarity_with(
             context: ctx.into(),
             what: "the P99 of w over training transitions".into(),
         })?;
-    let timestep = actions
-        .iter()
-        .map(|r| {
-            let wi = w(r.action);
-            TimestepRow {
-                scenario_id: r.scenario_id.clone(),
-                t: r.t,
-                score: clip01(wi / p) as f32,
-                components: vec![
-                    hist.count(r.action) as f32,
-                    wi as f32,
-                    hist.bin(r.action) as f32,
-                ],
-            }
-        })
-        .collect();
+    let mut timestep = TimestepTable::with_capacity(COMPONENTS.len(), actions.len());
+    for r in actions {
+        let wi = w(r.action);
+        timestep.push(
+            &r.scenario_id,
+            r.t,
+            clip01(wi / p) as f32,
+            &[
+                hist.count(r.action) as f32,
+                wi as f32,
+                hist.bin(r.action) as f32,
+            ],
+        );
+    }
     let set = ScoreSet {
         kind: ScoreKind::Rarity,
         config: crate::to_json(cfg)?,

@@ -157,7 +157,7 @@ fn series(set: &ScoreSet, level: Level) -> Vec<(&str, Option<usize>, f64)> {
         Level::Timestep => set
             .timestep
             .iter()
-            .map(|r| (r.scenario_id.as_str(), Some(r.t), r.score as f64))
+            .map(|r| (r.scenario_id, Some(r.t), r.score as f64))
             .collect(),
         Level::Scenario => set
             .scenario
@@ -165,6 +165,38 @@ fn series(set: &ScoreSet, level: Level) -> Vec<(&str, Option<usize>, f64)> {
             .map(|r| (r.scenario_id.as_str(), None, r.score as f64))
             .collect(),
     }
+}
+
+/// One score's values, in the set's sorted order.
+fn values(set: &ScoreSet, level: Level) -> Vec<f64> {
+    match level {
+        Level::Timestep => set.timestep.scores().iter().map(|&s| s as f64).collect(),
+        Level::Scenario => set.scenario.iter().map(|r| r.score as f64).collect(),
+    }
+}
+
+/// The scores of the keys `a` and `b` share, in `a`'s order: by position when both hold
+/// the same keys (every finished set of one dataset), else by lookup.
+fn paired_scores(a: &ScoreSet, b: &ScoreSet, level: Level) -> (Vec<f64>, Vec<f64>) {
+    let same_keys = match level {
+        Level::Timestep => a.timestep.same_keys(&b.timestep),
+        Level::Scenario => a
+            .scenario
+            .iter()
+            .map(|r| &r.scenario_id)
+            .eq(b.scenario.iter().map(|r| &r.scenario_id)),
+    };
+    if same_keys {
+        return (values(a, level), values(b, level));
+    }
+    let b: HashMap<(&str, Option<usize>), f64> = series(b, level)
+        .into_iter()
+        .map(|(id, t, s)| ((id, t), s))
+        .collect();
+    series(a, level)
+        .into_iter()
+        .filter_map(|(id, t, s)| b.get(&(id, t)).map(|v| (s, *v)))
+        .unzip()
 }
 
 fn quantile_row(agent: &str, level: Level, v: &[f64]) -> QuantileRow {
@@ -324,18 +356,7 @@ pub fn build_report(
     for level in [Level::Timestep, Level::Scenario] {
         for i in 0..sets.len() {
             for j in i + 1..sets.len() {
-                let a = series(sets[i], level);
-                let b: HashMap<(&str, Option<usize>), f64> = series(sets[j], level)
-                    .into_iter()
-                    .map(|(id, t, s)| ((id, t), s))
-                    .collect();
-                let (mut x, mut y) = (Vec::new(), Vec::new());
-                for (id, t, s) in a {
-                    if let Some(v) = b.get(&(id, t)) {
-                        x.push(s);
-                        y.push(*v);
-                    }
-                }
+                let (x, y) = paired_scores(sets[i], sets[j], level);
                 correlations.push(CorrelationRow {
                     a: sets[i].kind.agent(level).into(),
                     b: sets[j].kind.agent(level).into(),

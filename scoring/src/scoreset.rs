@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, ScoringError};
 use crate::keys::TransitionKeys;
+pub use crate::table::{TimestepRow, TimestepTable};
 
 /// The score families.
 #[derive(
@@ -103,19 +104,6 @@ impl Level {
     }
 }
 
-/// A transition's score and components.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TimestepRow {
-    /// The transition's scenario.
-    pub scenario_id: String,
-    /// The transition's step: the transition t → t+1.
-    pub t: usize,
-    /// The criticality score, in [0, 1].
-    pub score: f32,
-    /// Values named by [`ScoreSet::timestep_components`].
-    pub components: Vec<f32>,
-}
-
 /// A scenario's score and components.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioRow {
@@ -145,7 +133,7 @@ pub struct ScoreSet {
     /// Names of each scenario row's components, in order.
     pub scenario_components: Vec<String>,
     /// One row per transition key, sorted by (scenario id, t).
-    pub timestep: Vec<TimestepRow>,
+    pub timestep: TimestepTable,
     /// One row per scenario, sorted by id.
     pub scenario: Vec<ScenarioRow>,
 }
@@ -169,20 +157,19 @@ impl ScoreSet {
     /// keys' transitions and scenarios.
     pub fn finish(mut self, keys: Option<&TransitionKeys>) -> Result<Self> {
         let ctx = format!("{} scores", self.kind.name());
-        self.timestep
-            .sort_by(|a, b| (&a.scenario_id, a.t).cmp(&(&b.scenario_id, b.t)));
+        self.timestep.sort();
         self.scenario
             .sort_by(|a, b| a.scenario_id.cmp(&b.scenario_id));
-        if let Some(w) = self
-            .timestep
-            .windows(2)
-            .find(|w| w[0].scenario_id == w[1].scenario_id && w[0].t == w[1].t)
-        {
-            return Err(ScoringError::DuplicateKey {
-                scenario: w[0].scenario_id.clone(),
-                t: w[0].t,
-                context: ctx,
-            });
+        let mut previous: Option<(&str, usize)> = None;
+        for key in self.timestep.keys() {
+            if previous == Some(key) {
+                return Err(ScoringError::DuplicateKey {
+                    scenario: key.0.to_string(),
+                    t: key.1,
+                    context: ctx,
+                });
+            }
+            previous = Some(key);
         }
         if let Some(w) = self
             .scenario
@@ -194,20 +181,24 @@ impl ScoreSet {
                 context: ctx,
             });
         }
-        for r in &self.timestep {
-            check_finite(r.score, &r.scenario_id, Some(r.t), &ctx)?;
-            if !(0.0..=1.0).contains(&r.score)
-                || r.components.len() != self.timestep_components.len()
-            {
+        if self.timestep.width() != self.timestep_components.len() {
+            return Err(ScoringError::Shape {
+                context: ctx,
+                reason: format!(
+                    "timestep rows with {} components (expected {})",
+                    self.timestep.width(),
+                    self.timestep_components.len()
+                ),
+            });
+        }
+        for r in self.timestep.iter() {
+            check_finite(r.score, r.scenario_id, Some(r.t), &ctx)?;
+            if !(0.0..=1.0).contains(&r.score) {
                 return Err(ScoringError::Shape {
                     context: ctx,
                     reason: format!(
-                        "({}, {}): score {} with {} components (expected a score in [0, 1] and {})",
-                        r.scenario_id,
-                        r.t,
-                        r.score,
-                        r.components.len(),
-                        self.timestep_components.len()
+                        "({}, {}): score {} (expected a score in [0, 1])",
+                        r.scenario_id, r.t, r.score
                     ),
                 });
             }
@@ -230,10 +221,7 @@ impl ScoreSet {
             }
         }
         if let Some(keys) = keys {
-            keys.check_sorted_timestep(
-                self.timestep.iter().map(|r| (r.scenario_id.as_str(), r.t)),
-                &ctx,
-            )?;
+            keys.check_sorted_timestep(self.timestep.keys(), &ctx)?;
             keys.check_sorted_scenarios(
                 self.scenario.iter().map(|r| r.scenario_id.as_str()),
                 &ctx,
@@ -250,10 +238,7 @@ impl ScoreSet {
             ..self
         }
         .finish(None)?;
-        keys.check_sorted_timestep(
-            set.timestep.iter().map(|r| (r.scenario_id.as_str(), r.t)),
-            &format!("{} scores", set.kind.name()),
-        )?;
+        keys.check_sorted_timestep(set.timestep.keys(), &format!("{} scores", set.kind.name()))?;
         Ok(set)
     }
 
@@ -261,7 +246,7 @@ impl ScoreSet {
     pub fn timestep_scores(&self) -> TimestepScores {
         self.timestep
             .iter()
-            .map(|r| ((r.scenario_id.clone(), r.t), r.score))
+            .map(|r| ((r.scenario_id.to_string(), r.t), r.score))
             .collect()
     }
     /// The scenario scores as the sampler takes them.
@@ -271,12 +256,9 @@ impl ScoreSet {
             .map(|r| (r.scenario_id.clone(), r.score))
             .collect()
     }
-    /// Timestep rows grouped by scenario, in t order (rows must be sorted, as
+    /// Each scenario's timestep scores in t order (rows must be sorted, as
     /// [`ScoreSet::finish`] leaves them).
-    pub fn scenario_timesteps(&self) -> HashMap<&str, &[TimestepRow]> {
-        self.timestep
-            .chunk_by(|a, b| a.scenario_id == b.scenario_id)
-            .map(|c| (c[0].scenario_id.as_str(), c))
-            .collect()
+    pub fn scenario_timesteps(&self) -> HashMap<&str, &[f32]> {
+        self.timestep.scenario_scores()
     }
 }

@@ -46,7 +46,7 @@ fn heuristic_ignores_scenario_order() {
     let b = score_heuristic(shuffled.into_iter().map(Ok), &keys, &cfg).unwrap();
     assert_eq!(a, b);
     // Each row's score is its own scenario's score at its own step.
-    for r in &a.timestep {
+    for r in a.timestep.iter() {
         let sc = s.iter().find(|x| x.id == r.scenario_id).unwrap();
         let h = scoring::heuristic::score_scenario(sc, &cfg).unwrap();
         assert_eq!(
@@ -255,11 +255,11 @@ fn hybrid_combines_by_key() {
     };
     let y = score_hybrid(&[&r, &h], &keys, &cfg).unwrap();
     let (hs, rs) = (h.timestep_scores(), r.timestep_scores());
-    for row in &y.timestep {
-        let k = (row.scenario_id.clone(), row.t);
+    for row in y.timestep.iter() {
+        let k = (row.scenario_id.to_string(), row.t);
         let want = (hs[&k] + 3.0 * rs[&k]) / 4.0;
         assert!((row.score - want).abs() < 1e-6);
-        assert_eq!(row.components, vec![hs[&k], rs[&k]]);
+        assert_eq!(row.components, [hs[&k], rs[&k]]);
     }
     let (hss, rss) = (h.scenario_scores(), r.scenario_scores());
     for row in &y.scenario {

@@ -1,8 +1,11 @@
 //! Expands the file arguments a user gives into a sorted, deduplicated list of files.
 //!
-//! Each spec is a file, a directory (its regular files, not recursive), a glob
-//! pattern (`dir/training.tfrecord-*`), or a WOMD shard spec `name@N`, which means
+//! Each spec is a file, a directory (its regular files, not recursive, leaving out hidden
+//! files and [`SIDE_FILE_EXTENSIONS`]: the config, labels, figures and reports that
+//! `orchestrator synth` and users keep beside the records), a glob pattern
+//! (`dir/training.tfrecord-*`), or a WOMD shard spec `name@N`, which means
 //! `name-00000-of-0000N` … `name-0000(N-1)-of-0000N` (five digits, as WOMD names them).
+//! A file named directly or matched by a glob is always taken.
 
 use std::path::{Path, PathBuf};
 
@@ -10,6 +13,24 @@ use crate::error::{Result, WomdError};
 
 /// Largest `N` accepted in `name@N` (WOMD's largest split has 1000 shards).
 pub const MAX_SHARDS: usize = 1_000_000;
+
+/// Extensions of the files a directory spec leaves out: never records (WOMD's shards and
+/// the generator's have no extension, or `.tfrecord`).
+pub const SIDE_FILE_EXTENSIONS: [&str; 8] =
+    ["yaml", "yml", "json", "csv", "md", "txt", "png", "log"];
+
+/// Whether a directory spec leaves `path` out: hidden, or a side file by its extension.
+fn is_side_file(path: &Path) -> bool {
+    let hidden = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.starts_with('.'));
+    let side = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| SIDE_FILE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()));
+    hidden || side
+}
 
 /// Expands `specs` into files, sorted and deduplicated; a spec that matches nothing is an error.
 pub fn expand_paths<S: AsRef<str>>(specs: &[S]) -> Result<Vec<PathBuf>> {
@@ -36,12 +57,15 @@ fn expand_one(spec: &str) -> Result<Vec<PathBuf>> {
         for entry in std::fs::read_dir(path).map_err(io)? {
             let entry = entry.map_err(io)?;
             // Follows symlinks, so a linked shard counts as a regular file.
-            if entry.path().is_file() {
+            if entry.path().is_file() && !is_side_file(&entry.path()) {
                 files.push(entry.path());
             }
         }
         if files.is_empty() {
-            return Err(no_match(spec, "directory has no regular files"));
+            return Err(no_match(
+                spec,
+                "directory has no regular files but hidden and side files (.yaml, .csv, …)",
+            ));
         }
         files.sort();
         return Ok(files);
@@ -125,6 +149,17 @@ mod tests {
             std::fs::write(d.join(format!("train.tfrecord-{i:05}-of-00003")), b"").unwrap();
         }
         std::fs::create_dir(d.join("sub")).unwrap();
+        // What `orchestrator synth` writes beside its shards, and a hidden file.
+        for side in [
+            "config.yaml",
+            "events.csv",
+            "summary.json",
+            "report.txt",
+            "a.PNG",
+            ".lock",
+        ] {
+            std::fs::write(d.join(side), b"").unwrap();
+        }
         let base = d.join("train.tfrecord").display().to_string();
         let want: Vec<PathBuf> = (0..3)
             .map(|i| d.join(format!("train.tfrecord-{i:05}-of-00003")))
@@ -139,6 +174,12 @@ mod tests {
             d.display().to_string(),
         ];
         assert_eq!(expand_paths(&mixed).unwrap(), want);
+        // Named directly, a side file is taken (and the reader then says what it holds).
+        let named = d.join("events.csv");
+        assert_eq!(
+            expand_paths(&[named.display().to_string()]).unwrap(),
+            [named]
+        );
         let _ = std::fs::remove_dir_all(&d);
     }
 
@@ -153,6 +194,9 @@ mod tests {
             base.clone(),
             d.display().to_string(),
         ] {
+            if spec == d.display().to_string() {
+                std::fs::write(d.join("config.yaml"), b"").unwrap();
+            }
             let e = expand_paths(std::slice::from_ref(&spec)).unwrap_err();
             assert!(matches!(e, WomdError::NoMatch { .. }), "{spec}: {e}");
             assert!(e.to_string().contains(&spec));

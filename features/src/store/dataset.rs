@@ -1,11 +1,14 @@
-//! Opening a finished store: memory-mapped shards, the scenario table and the transition
-//! index keyed by (scenario id, timestep).
+//! Opening a finished store: its shard files, the scenario table and the transition
+//! index keyed by (scenario id, timestep). Records are read with positioned reads into the
+//! caller's buffer, not mapped: the page cache holds them either way, but a mapping keeps
+//! every page a pass touches (and the kernel's fault-around neighbours) in the process's
+//! resident set, which then grows with the store.
 
 use std::collections::HashMap;
+use std::fs::File;
 use std::ops::Range;
+use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
-
-use memmap2::Mmap;
 
 use super::manifest::{read_json, Manifest, ShardMeta, FORMAT_VERSION, MANIFEST_FILE};
 use super::record::{RecordRef, RECORD_BYTES};
@@ -50,11 +53,11 @@ pub struct TransitionRef<'a> {
 #[derive(Debug)]
 struct Shard {
     path: PathBuf,
-    map: Option<Mmap>,
+    file: File,
     num_records: usize,
 }
 
-/// A finished, memory-mapped store.
+/// A finished store, open for reading.
 #[derive(Debug)]
 pub struct Dataset {
     dir: PathBuf,
@@ -120,15 +123,6 @@ impl Dataset {
                     format!("{len} bytes for {} records", entry.num_records),
                 ));
             }
-            // SAFETY: the store's files are written once under temporary names and renamed into
-            // place when complete; nothing in this crate writes them afterwards. The map is
-            // read-only, and a user truncating the files while the store is open is outside
-            // what the store supports (documented in docs/features.md).
-            let map = if len > 0 {
-                Some(unsafe { Mmap::map(&file) }.map_err(io_err(&path))?)
-            } else {
-                None
-            };
             let meta_path = dir.join(&entry.meta_file);
             let meta: ShardMeta = read_json(&meta_path)?;
             let stats_path = dir.join(&entry.stats_file);
@@ -192,7 +186,7 @@ impl Dataset {
             }
             ds.shards.push(Shard {
                 path,
-                map,
+                file,
                 num_records: entry.num_records as usize,
             });
         }
@@ -257,8 +251,14 @@ impl Dataset {
     pub fn transition_loc(&self, i: usize) -> TransitionLoc {
         self.transitions[i]
     }
-    /// Record `record` of shard `shard`.
-    pub fn record(&self, shard: usize, record: usize) -> Result<RecordRef<'_>> {
+    /// Reads `count` records of shard `shard` from `first` into `buf` (resized to fit).
+    fn read_records<'b>(
+        &self,
+        shard: usize,
+        first: usize,
+        count: usize,
+        buf: &'b mut Vec<u8>,
+    ) -> Result<&'b [u8]> {
         let sh = self
             .shards
             .get(shard)
@@ -267,32 +267,80 @@ impl Dataset {
                 index: shard,
                 len: self.shards.len(),
             })?;
-        if record >= sh.num_records {
+        if first + count > sh.num_records {
             return Err(corrupt(
                 &sh.path,
-                format!("record {record} of {}", sh.num_records),
+                format!("records {first}..{} of {}", first + count, sh.num_records),
             ));
         }
-        let map = sh.map.as_deref().unwrap_or(&[]);
-        Ok(RecordRef::new(
-            &map[record * RECORD_BYTES..(record + 1) * RECORD_BYTES],
-        ))
-    }
-    /// Both records of transition `i`.
-    pub fn transition(&self, i: usize) -> Result<TransitionRef<'_>> {
-        let loc = *self
-            .transitions
-            .get(i)
-            .ok_or(FeaturesError::IndexOutOfRange {
-                what: "transition",
-                index: i,
-                len: self.transitions.len(),
+        buf.resize(count * RECORD_BYTES, 0);
+        sh.file
+            .read_exact_at(buf, (first * RECORD_BYTES) as u64)
+            .map_err(|e| {
+                corrupt(
+                    &sh.path,
+                    format!(
+                        "reading records {first}..{} at byte {}: {e}",
+                        first + count,
+                        first * RECORD_BYTES
+                    ),
+                )
             })?;
-        let (s, r) = (loc.shard as usize, loc.record as usize);
+        Ok(buf)
+    }
+    /// Record `record` of shard `shard`, read into `buf`.
+    pub fn read_record<'b>(
+        &self,
+        shard: usize,
+        record: usize,
+        buf: &'b mut Vec<u8>,
+    ) -> Result<RecordRef<'b>> {
+        Ok(RecordRef::new(self.read_records(shard, record, 1, buf)?))
+    }
+    /// Both records of transition `i` (one read: they are adjacent), read into `buf`.
+    pub fn read_transition<'b>(&self, i: usize, buf: &'b mut Vec<u8>) -> Result<TransitionRef<'b>> {
+        let (_, records) = self.read_transition_run(std::slice::from_ref(&i), buf)?;
+        let (current, next) = records.split_at(RECORD_BYTES);
         Ok(TransitionRef {
-            current: self.record(s, r)?,
-            next: self.record(s, r + 1)?,
+            current: RecordRef::new(current),
+            next: RecordRef::new(next),
         })
+    }
+    /// The longest prefix of `indices` (non-empty) whose transitions are consecutive records
+    /// of one shard, read with one positioned read: returns its length n and the n + 1
+    /// records, transition j's being records j and j + 1. A scenario's transitions in order
+    /// (the scouts' predictions, validation) thus cost one read instead of one per
+    /// transition, and each record is read once.
+    pub fn read_transition_run<'b>(
+        &self,
+        indices: &[usize],
+        buf: &'b mut Vec<u8>,
+    ) -> Result<(usize, &'b [u8])> {
+        let loc = |i: usize| {
+            self.transitions
+                .get(i)
+                .copied()
+                .ok_or(FeaturesError::IndexOutOfRange {
+                    what: "transition",
+                    index: i,
+                    len: self.transitions.len(),
+                })
+        };
+        let first = loc(*indices.first().ok_or(FeaturesError::IndexOutOfRange {
+            what: "transition run",
+            index: 0,
+            len: 0,
+        })?)?;
+        let mut n = 1;
+        while let Some(&i) = indices.get(n) {
+            let next = loc(i)?;
+            if next.shard != first.shard || next.record != first.record + n as u32 {
+                break;
+            }
+            n += 1;
+        }
+        let bytes = self.read_records(first.shard as usize, first.record as usize, n + 1, buf)?;
+        Ok((n, bytes))
     }
     /// The merged statistics sums of the training scenarios.
     pub fn stat_sums(&self) -> &StatSums {

@@ -1,4 +1,4 @@
-//! The on-disk transition store: sharded, memory-mapped fixed-size records
+//! The on-disk transition store: sharded fixed-size records read with positioned reads
 //! ([`record`]), a manifest for resumable builds ([`manifest`], [`writer`]),
 //! normalisation statistics ([`stats`]), the opened, indexed store ([`dataset`]) and
 //! stores built in parts on many machines and merged ([`partial`]).

@@ -140,7 +140,7 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
                 if all.config != set.config {
                     bail!("score part {part} was made with another heuristic config");
                 }
-                all.timestep.extend(set.timestep);
+                all.timestep.append(set.timestep);
                 all.scenario.extend(set.scenario);
             }
         }

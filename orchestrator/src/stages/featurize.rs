@@ -1,4 +1,4 @@
-//! Featurization: the training and validation scenarios into the memory-mapped store
+//! Featurization: the training and validation scenarios into the transition store
 //! (evaluation scenarios stay out of it: they are never trained or scored on).
 
 use std::collections::BTreeSet;

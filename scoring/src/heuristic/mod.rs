@@ -15,7 +15,7 @@ pub use config::{HeuristicConfig, HeuristicWeights};
 
 use crate::error::{Result, ScoringError};
 use crate::keys::TransitionKeys;
-use crate::scoreset::{ScenarioRow, ScoreKind, ScoreSet, TimestepRow};
+use crate::scoreset::{ScenarioRow, ScoreKind, ScoreSet, TimestepTable};
 use crate::stats::{clip01, mean, quantile, std_population};
 
 /// Timestep component names, in order.
@@ -88,14 +88,14 @@ fn rows_for(
     s: &Scenario,
     keys: &TransitionKeys,
     cfg: &HeuristicConfig,
-) -> Result<(Vec<TimestepRow>, ScenarioRow)> {
+) -> Result<(TimestepTable, ScenarioRow)> {
     let entry = keys.get(&s.id).ok_or_else(|| ScoringError::UnknownKey {
         scenario: s.id.clone(),
         t: None,
         context: "heuristic scoring input".into(),
     })?;
     let h = score_scenario(s, cfg)?;
-    let mut rows = Vec::with_capacity(entry.steps.len());
+    let mut rows = TimestepTable::with_capacity(COMPONENTS.len(), entry.steps.len());
     for &t in &entry.steps {
         let c = h.steps.get(t).copied().flatten().ok_or_else(|| {
             ScoringError::MalformedScenario {
@@ -103,12 +103,7 @@ fn rows_for(
                 reason: format!("the dataset holds transition t = {t} but the SDC is not valid there in this log"),
             }
         })?;
-        rows.push(TimestepRow {
-            scenario_id: s.id.clone(),
-            t,
-            score: h.step_scores[t] as f32,
-            components: c.iter().map(|v| *v as f32).collect(),
-        });
+        rows.push(&s.id, t, h.step_scores[t] as f32, &c.map(|v| v as f32));
     }
     let scenario = ScenarioRow {
         scenario_id: s.id.clone(),
@@ -131,16 +126,16 @@ where
 {
     cfg.validate()?;
     let mut seen: HashSet<String> = HashSet::new();
-    let mut timestep = Vec::with_capacity(keys.num_transitions());
+    let mut timestep = TimestepTable::with_capacity(COMPONENTS.len(), keys.num_transitions());
     let mut scenario = Vec::with_capacity(keys.num_scenarios());
     let mut chunk: Vec<Scenario> = Vec::with_capacity(CHUNK_SCENARIOS);
     let mut flush = |chunk: &mut Vec<Scenario>| -> Result<()> {
-        let out: Vec<Result<(Vec<TimestepRow>, ScenarioRow)>> =
+        let out: Vec<Result<(TimestepTable, ScenarioRow)>> =
             chunk.par_iter().map(|s| rows_for(s, keys, cfg)).collect();
         chunk.clear();
         for r in out {
             let (rows, srow) = r?;
-            timestep.extend(rows);
+            timestep.append(rows);
             scenario.push(srow);
         }
         Ok(())
