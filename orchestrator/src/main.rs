@@ -26,6 +26,9 @@ use clap::Parser;
 fn main() -> ExitCode {
     learn::device::reproducible_math();
     learn::device::keep_batch_buffers();
+    // Best effort: without it a store of more shards than the soft limit fails to open,
+    // with an error that says so.
+    let _ = features::store::dataset::raise_open_file_limit();
     let cli = cli::Cli::parse();
     progress::install_interrupt_handler();
     match run(cli) {

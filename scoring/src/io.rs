@@ -314,7 +314,7 @@ pub fn read_score_set(
 ) -> Result<ScoreSet> {
     let tp = score_path(dir, kind, Level::Timestep);
     let sp = score_path(dir, kind, Level::Scenario);
-    let tf = read_score_file(&tp)?;
+    let mut tf = read_score_file(&tp)?;
     let sf = read_score_file(&sp)?;
     for (f, p, level) in [(&tf, &tp, Level::Timestep), (&sf, &sp, Level::Scenario)] {
         if f.header.kind != kind || f.header.level != level {
@@ -343,9 +343,11 @@ pub fn read_score_set(
             ),
         });
     }
-    let mut timestep = TimestepTable::with_capacity(tf.header.components.len(), tf.rows.len());
-    for (id, t, score, components) in &tf.rows {
-        timestep.push(id, t.unwrap_or(0), *score, components);
+    // Consumed row by row: the parsed rows and the table are not both held in full.
+    let rows = std::mem::take(&mut tf.rows);
+    let mut timestep = TimestepTable::with_capacity(tf.header.components.len(), rows.len());
+    for (id, t, score, components) in rows {
+        timestep.push(&id, t.unwrap_or(0), score, &components);
     }
     let set = ScoreSet {
         kind,

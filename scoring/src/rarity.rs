@@ -314,6 +314,13 @@ pub fn score_rarity_with(
         })?;
     let mut timestep = TimestepTable::with_capacity(COMPONENTS.len(), actions.len());
     for r in actions {
+        if !keys.contains(&r.scenario_id, r.t) {
+            return Err(ScoringError::UnknownKey {
+                scenario: r.scenario_id.clone(),
+                t: Some(r.t),
+                context: ctx.into(),
+            });
+        }
         let wi = w(r.action);
         timestep.push(
             &r.scenario_id,

@@ -230,6 +230,32 @@ impl ScoreSet {
         Ok(self)
     }
 
+    /// Appends the rows of `other`, another part of the same scores (the same kind, config
+    /// and component names; anything else is an error). [`ScoreSet::finish`] the whole after
+    /// the last part.
+    pub fn append(&mut self, other: ScoreSet) -> Result<()> {
+        let same = self.kind == other.kind
+            && self.config == other.config
+            && self.timestep_components == other.timestep_components
+            && self.scenario_components == other.scenario_components;
+        if !same {
+            return Err(ScoringError::Incompatible {
+                context: format!("{} score parts", self.kind.name()),
+                reason: format!(
+                    "a {} part with components {:?} / {:?} joining {:?} / {:?}, or another config",
+                    other.kind.name(),
+                    other.timestep_components,
+                    other.scenario_components,
+                    self.timestep_components,
+                    self.scenario_components
+                ),
+            });
+        }
+        self.timestep.append(other.timestep);
+        self.scenario.extend(other.scenario);
+        Ok(())
+    }
+
     /// Sorts and checks the timestep rows only (before scenario rows are aggregated from
     /// them): as [`ScoreSet::finish`] for that level, plus exact coverage of `keys`.
     pub fn finish_timestep(self, keys: &TransitionKeys) -> Result<Self> {
@@ -260,5 +286,52 @@ impl ScoreSet {
     /// [`ScoreSet::finish`] leaves them).
     pub fn scenario_timesteps(&self) -> HashMap<&str, &[f32]> {
         self.timestep.scenario_scores()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn part(ids: &[&str], components: &[&str]) -> ScoreSet {
+        let mut timestep = TimestepTable::new(components.len());
+        for id in ids {
+            timestep.push(id, 0, 0.5, &vec![0.0; components.len()]);
+        }
+        ScoreSet {
+            kind: ScoreKind::Heuristic,
+            config: serde_json::json!({"w": 1}),
+            seed: None,
+            source_fingerprint: String::new(),
+            derived: serde_json::json!({}),
+            timestep_components: components.iter().map(|s| s.to_string()).collect(),
+            scenario_components: Vec::new(),
+            timestep,
+            scenario: ids
+                .iter()
+                .map(|id| ScenarioRow {
+                    scenario_id: id.to_string(),
+                    score: 0.5,
+                    components: Vec::new(),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn parts_of_the_same_scores_append_and_others_are_refused() {
+        let mut all = part(&["b"], &["x"]);
+        all.append(part(&["a"], &["x"])).unwrap();
+        let all = all.finish(None).unwrap();
+        let ids: Vec<&str> = all.timestep.keys().map(|k| k.0).collect();
+        assert_eq!(ids, ["a", "b"]);
+        assert_eq!(all.scenario.len(), 2);
+        let mut one = part(&["b"], &["x"]);
+        let err = one.append(part(&["a"], &["x", "y"])).unwrap_err();
+        assert!(matches!(err, ScoringError::Incompatible { .. }), "{err}");
+        let mut other = part(&["a"], &["x"]);
+        other.config = serde_json::json!({"w": 2});
+        assert!(one.append(other).is_err());
+        assert_eq!(one.timestep.len(), 1, "a refused part adds nothing");
     }
 }

@@ -170,6 +170,10 @@ impl TimestepTable {
         if self.is_sorted() {
             return;
         }
+        assert!(
+            u32::try_from(self.t.len()).is_ok(),
+            "a table of more than u32::MAX rows"
+        );
         let run_of: Vec<u32> = self
             .run_ranges()
             .enumerate()

@@ -53,19 +53,24 @@ fn expand_one(spec: &str) -> Result<Vec<PathBuf>> {
         return Ok(vec![path.to_path_buf()]);
     }
     if path.is_dir() {
-        let mut files = Vec::new();
+        let (mut files, mut side) = (Vec::new(), 0usize);
         for entry in std::fs::read_dir(path).map_err(io)? {
             let entry = entry.map_err(io)?;
             // Follows symlinks, so a linked shard counts as a regular file.
-            if entry.path().is_file() && !is_side_file(&entry.path()) {
-                files.push(entry.path());
+            if entry.path().is_file() {
+                if is_side_file(&entry.path()) {
+                    side += 1;
+                } else {
+                    files.push(entry.path());
+                }
             }
         }
         if files.is_empty() {
-            return Err(no_match(
-                spec,
-                "directory has no regular files but hidden and side files (.yaml, .csv, …)",
-            ));
+            let detail = match side {
+                0 => "directory has no regular files".to_string(),
+                n => format!("directory has only {n} hidden or side files (.yaml, .csv, …)"),
+            };
+            return Err(no_match(spec, &detail));
         }
         files.sort();
         return Ok(files);

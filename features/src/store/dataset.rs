@@ -70,6 +70,48 @@ pub struct Dataset {
     stats: StatSums,
 }
 
+/// The store keeps one open file per shard (WOMD's training split: ≈ 1,000). Raises this
+/// process's soft limit on open files to its hard limit, as a binary should at start (the
+/// common soft limit, 1,024, is below a full store); returns the new soft limit.
+pub fn raise_open_file_limit() -> std::io::Result<libc::rlim_t> {
+    let mut limit = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit and setrlimit only read and write the struct passed.
+    unsafe {
+        if libc::getrlimit(libc::RLIMIT_NOFILE, &mut limit) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        if limit.rlim_cur < limit.rlim_max {
+            limit.rlim_cur = limit.rlim_max;
+            if libc::setrlimit(libc::RLIMIT_NOFILE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+        }
+    }
+    Ok(limit.rlim_cur)
+}
+
+/// Running out of file descriptors while opening a store says why and what to do.
+fn explain_descriptor_exhaustion(e: FeaturesError) -> FeaturesError {
+    match e {
+        FeaturesError::Io { path, source } if source.raw_os_error() == Some(libc::EMFILE) => {
+            FeaturesError::Io {
+                path,
+                source: std::io::Error::new(
+                    source.kind(),
+                    format!(
+                        "{source}: the store keeps one file open per shard; raise the limit \
+                         (`ulimit -n`) above its shard count"
+                    ),
+                ),
+            }
+        }
+        e => e,
+    }
+}
+
 fn corrupt(path: &Path, reason: String) -> FeaturesError {
     FeaturesError::CorruptStore {
         path: path.to_path_buf(),
@@ -78,8 +120,13 @@ fn corrupt(path: &Path, reason: String) -> FeaturesError {
 }
 
 impl Dataset {
-    /// Opens the store in `dir`; errors if its build is incomplete or its files disagree with the manifest.
+    /// Opens the store in `dir`; errors if its build is incomplete or its files disagree with
+    /// the manifest. Running out of file descriptors (one stays open per shard) says so.
     pub fn open(dir: &Path) -> Result<Self> {
+        Self::open_files(dir).map_err(explain_descriptor_exhaustion)
+    }
+
+    fn open_files(dir: &Path) -> Result<Self> {
         let manifest_path = dir.join(MANIFEST_FILE);
         let manifest: Manifest = read_json(&manifest_path)?;
         if manifest.format_version != FORMAT_VERSION || manifest.record_bytes != RECORD_BYTES {
@@ -115,7 +162,7 @@ impl Dataset {
                 ));
             }
             let path = dir.join(&entry.records_file);
-            let file = std::fs::File::open(&path).map_err(io_err(&path))?;
+            let file = File::open(&path).map_err(io_err(&path))?;
             let len = file.metadata().map_err(io_err(&path))?.len();
             if len != entry.num_records * RECORD_BYTES as u64 {
                 return Err(corrupt(
@@ -267,10 +314,13 @@ impl Dataset {
                 index: shard,
                 len: self.shards.len(),
             })?;
-        if first + count > sh.num_records {
+        if first
+            .checked_add(count)
+            .is_none_or(|end| end > sh.num_records)
+        {
             return Err(corrupt(
                 &sh.path,
-                format!("records {first}..{} of {}", first + count, sh.num_records),
+                format!("records {first}..{first}+{count} of {}", sh.num_records),
             ));
         }
         buf.resize(count * RECORD_BYTES, 0);
@@ -334,7 +384,9 @@ impl Dataset {
         let mut n = 1;
         while let Some(&i) = indices.get(n) {
             let next = loc(i)?;
-            if next.shard != first.shard || next.record != first.record + n as u32 {
+            if next.shard != first.shard
+                || u64::from(next.record) != u64::from(first.record) + n as u64
+            {
                 break;
             }
             n += 1;

@@ -140,8 +140,8 @@ pub fn merge(ctx: &Context, count: usize) -> anyhow::Result<()> {
                 if all.config != set.config {
                     bail!("score part {part} was made with another heuristic config");
                 }
-                all.timestep.append(set.timestep);
-                all.scenario.extend(set.scenario);
+                all.append(set)
+                    .with_context(|| format!("merging score part {part}"))?;
             }
         }
         let path = pdir.join(HISTOGRAM_FILE);
