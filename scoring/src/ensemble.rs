@@ -316,7 +316,7 @@ pub fn score_ensemble(
 /// Scenario rows: quantile `q` of each scenario's timestep scores, with mean and max;
 /// 0 for a scenario without transitions.
 pub(crate) fn scenario_rows(set: &ScoreSet, keys: &TransitionKeys, q: f64) -> Vec<ScenarioRow> {
-    let by = set.scenario_timesteps();
+    let by = set.timestep.scenario_scores();
     keys.iter()
         .map(|(id, _)| {
             let e: Vec<f64> = by

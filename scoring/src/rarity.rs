@@ -176,14 +176,15 @@ pub fn actions_from_dataset(ds: &features::store::Dataset) -> Result<Vec<ActionR
     let mut out = Vec::with_capacity(ds.num_transitions());
     let mut buf = Vec::new();
     for e in ds.scenarios() {
-        for i in e.transitions.clone() {
-            let a = ds.read_transition(i, &mut buf)?.current.action();
+        let indices: Vec<usize> = e.transitions.clone().collect();
+        ds.for_each_transition(&indices, &mut buf, |k, tr| {
+            let a = tr.current.action();
             out.push(ActionRow {
                 scenario_id: e.id.clone(),
-                t: ds.transition_step(i),
+                t: ds.transition_step(indices[k]),
                 action: [a.accel, a.curvature],
             });
-        }
+        })?;
     }
     Ok(out)
 }

@@ -293,7 +293,7 @@ pub fn build_report(
         for set in sets {
             let agent = set.kind.agent(level);
             let ser = series(set, level);
-            let v: Vec<f64> = ser.iter().map(|x| x.2).collect();
+            let v = values(set, level);
             quantiles.push(quantile_row(agent, level, &v));
             histograms.push(histogram01(agent, level, &v, cfg.histogram_bins));
             let mut order: Vec<usize> = (0..ser.len()).collect();

@@ -3,8 +3,6 @@
 //! id, each with its named components, plus the header facts (kind, config, seed, the
 //! source keys' fingerprint, derived statistics such as normalisers).
 
-use std::collections::HashMap;
-
 use features::sampler::{ScenarioScores, TimestepScores};
 use serde::{Deserialize, Serialize};
 
@@ -281,11 +279,6 @@ impl ScoreSet {
             .iter()
             .map(|r| (r.scenario_id.clone(), r.score))
             .collect()
-    }
-    /// Each scenario's timestep scores in t order (rows must be sorted, as
-    /// [`ScoreSet::finish`] leaves them).
-    pub fn scenario_timesteps(&self) -> HashMap<&str, &[f32]> {
-        self.timestep.scenario_scores()
     }
 }
 

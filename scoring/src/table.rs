@@ -101,12 +101,6 @@ impl TimestepTable {
         self.components.extend(other.components);
     }
 
-    /// Row `i` (panics when out of range).
-    pub fn get(&self, i: usize) -> TimestepRow<'_> {
-        let run = self.runs.partition_point(|(_, start)| *start <= i) - 1;
-        self.row(&self.runs[run].0, i)
-    }
-
     fn row<'a>(&'a self, scenario_id: &'a str, i: usize) -> TimestepRow<'a> {
         TimestepRow {
             scenario_id,
@@ -222,9 +216,10 @@ mod tests {
         let got = owned(&t);
         assert_eq!(got[0], ("b".into(), 3, 0.5, vec![5.0]));
         assert_eq!(got[3], ("b".into(), 2, 0.0, vec![0.0]));
-        assert_eq!(t.get(2).scenario_id, "a");
-        assert_eq!(t.get(3).t, 2);
-        assert_eq!(t.get(0).components, &[5.0]);
+        let row = |i: usize| t.iter().nth(i).unwrap();
+        assert_eq!(row(2).scenario_id, "a");
+        assert_eq!(row(3).t, 2);
+        assert_eq!(row(0).components, &[5.0]);
     }
 
     #[test]
@@ -235,7 +230,7 @@ mod tests {
         assert_eq!(keys, [("a", 0), ("b", 1), ("b", 2), ("b", 3)]);
         assert_eq!(t.runs.len(), 2);
         assert_eq!(
-            t.get(1).components,
+            t.iter().nth(1).unwrap().components,
             &[2.5],
             "components travel with their row"
         );

@@ -4,7 +4,7 @@ use crate::error::Result;
 use crate::layout::KEYS;
 use crate::reward::NUM_REWARD_COMPONENTS;
 use crate::store::record::{
-    read_f32s, RecordRef, ACTION_AT, COMPONENTS_AT, FEATURES_AT, MASKS_AT, RECORD_BYTES, REWARD_AT,
+    read_f32s, RecordRef, ACTION_AT, COMPONENTS_AT, FEATURES_AT, MASKS_AT, REWARD_AT,
 };
 use crate::store::Dataset;
 
@@ -97,31 +97,22 @@ impl Batch {
                 self.size
             )));
         }
-        let mut buf = Vec::new();
-        let mut b = 0;
-        while b < indices.len() {
-            let (n, records) = ds.read_transition_run(&indices[b..], &mut buf)?;
-            let record =
-                |r: usize| RecordRef::new(&records[r * RECORD_BYTES..(r + 1) * RECORD_BYTES]);
-            for j in 0..n {
-                let (row, current) = (b + j, record(j));
-                self.obs.fill_row(row, &current);
-                self.next_obs.fill_row(row, &record(j + 1));
-                read_f32s(
-                    current.words(ACTION_AT, 2),
-                    &mut self.actions[2 * row..2 * row + 2],
-                );
-                self.rewards[row] = current.f32_at(REWARD_AT);
-                let c = NUM_REWARD_COMPONENTS;
-                read_f32s(
-                    current.words(COMPONENTS_AT, c),
-                    &mut self.reward_components[c * row..c * (row + 1)],
-                );
-                self.done[row] = if current.done() { 1.0 } else { 0.0 };
-                self.indices[row] = indices[b + j];
-            }
-            b += n;
-        }
+        ds.for_each_transition(indices, &mut Vec::new(), |row, tr| {
+            self.obs.fill_row(row, &tr.current);
+            self.next_obs.fill_row(row, &tr.next);
+            read_f32s(
+                tr.current.words(ACTION_AT, 2),
+                &mut self.actions[2 * row..2 * row + 2],
+            );
+            self.rewards[row] = tr.current.f32_at(REWARD_AT);
+            let c = NUM_REWARD_COMPONENTS;
+            read_f32s(
+                tr.current.words(COMPONENTS_AT, c),
+                &mut self.reward_components[c * row..c * (row + 1)],
+            );
+            self.done[row] = if tr.current.done() { 1.0 } else { 0.0 };
+            self.indices[row] = indices[row];
+        })?;
         Ok(())
     }
 }

@@ -394,6 +394,32 @@ impl Dataset {
         let bytes = self.read_records(first.shard as usize, first.record as usize, n + 1, buf)?;
         Ok((n, bytes))
     }
+    /// Calls `f(k, transition)` for each `indices[k]` in order, reading runs of consecutive
+    /// records at once ([`Dataset::read_transition_run`]) into `buf`.
+    pub fn for_each_transition(
+        &self,
+        indices: &[usize],
+        buf: &mut Vec<u8>,
+        mut f: impl FnMut(usize, TransitionRef<'_>),
+    ) -> Result<()> {
+        let mut k = 0;
+        while k < indices.len() {
+            let (n, records) = self.read_transition_run(&indices[k..], buf)?;
+            let record =
+                |r: usize| RecordRef::new(&records[r * RECORD_BYTES..(r + 1) * RECORD_BYTES]);
+            for j in 0..n {
+                f(
+                    k + j,
+                    TransitionRef {
+                        current: record(j),
+                        next: record(j + 1),
+                    },
+                );
+            }
+            k += n;
+        }
+        Ok(())
+    }
     /// The merged statistics sums of the training scenarios.
     pub fn stat_sums(&self) -> &StatSums {
         &self.stats
