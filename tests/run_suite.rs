@@ -182,6 +182,7 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
     ] {
         assert!(report.contains(section), "report has {section}");
     }
+    check_gallery_and_page(&res_a, &report);
     let effects = std::fs::read_to_string(res_a.join("effects.csv")).unwrap();
     // Six curated agents × 2 protocols × 3 strata × 10 outcomes, plus the header.
     assert_eq!(effects.lines().count(), 1 + 6 * 2 * 3 * 10);
@@ -244,6 +245,28 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
             "{f} of the resumed run differs from the uninterrupted run"
         );
     }
+    // The gallery is drawn from the same episodes: the same files, byte for byte.
+    let gallery = |res: &Path| -> Vec<(PathBuf, Vec<u8>)> {
+        let mut files: Vec<(PathBuf, Vec<u8>)> = walk(&res.join("gallery"))
+            .into_iter()
+            .map(|p| {
+                (
+                    p.strip_prefix(res).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                )
+            })
+            .collect();
+        files.sort();
+        files
+    };
+    let (gallery_a, gallery_b) = (gallery(&res_a), gallery(&res_b));
+    assert_eq!(
+        gallery_a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        gallery_b.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for ((path, a), (_, b)) in gallery_a.iter().zip(&gallery_b) {
+        assert!(a == b, "{} differs after the resume", path.display());
+    }
     // Every run's curves, closed-loop validation included, are those of the uninterrupted run
     // (keyed by `<agent>/seed-<n>`: the agents folder's key holds the work folder's path).
     let curves = |work: &Path| -> Vec<(PathBuf, String)> {
@@ -296,6 +319,67 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
             );
         }
     }
+}
+
+/// The failure gallery (every GIF it links decodes to one frame per simulated step) and
+/// report.html, opened in headless Chromium where one is installed (required in CI).
+fn check_gallery_and_page(results: &Path, report: &str) {
+    assert!(
+        report.contains("## Failure gallery"),
+        "report has the gallery section"
+    );
+    let readme = std::fs::read_to_string(results.join("gallery/README.md")).unwrap();
+    let gifs: Vec<&str> = readme
+        .lines()
+        .filter_map(|l| l.strip_prefix("!["))
+        .filter_map(|l| l.rsplit_once("]("))
+        .map(|(_, rest)| rest.trim_end_matches(')'))
+        .collect();
+    assert!(
+        !gifs.is_empty(),
+        "the tiny run's agents fail somewhere: {readme}"
+    );
+    for gif in &gifs {
+        let bytes = std::fs::read(results.join("gallery").join(gif)).unwrap();
+        let frames = render::decode::composite_frames(&bytes).unwrap();
+        assert_eq!(frames.len(), 80, "{gif}: one frame per simulated step");
+        let strip = results
+            .join("gallery")
+            .join(gif.replace(".gif", "-filmstrip.png"));
+        assert!(strip.exists(), "{} written", strip.display());
+        assert!(
+            report.contains(&format!("(gallery/{gif})")),
+            "report.md shows {gif}"
+        );
+    }
+    assert!(
+        readme.contains(".mcap"),
+        "the first entry carries MCAP logs"
+    );
+    let page = results.join("report.html");
+    assert!(page.exists(), "report.html written");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "nothing from the network"
+    );
+    let Some(browser) = report_page::chromium::find() else {
+        assert!(
+            std::env::var_os("REPORT_BROWSER_REQUIRED").is_none(),
+            "REPORT_BROWSER_REQUIRED is set but no Chromium was found (apt-get install chromium)"
+        );
+        println!("SKIPPED: the browser check of report.html: no Chromium at /usr/bin/chromium");
+        return;
+    };
+    let shot = results.join("report-screenshot.png");
+    let check = report_page::chromium::check_page(&browser, &page, &shot).unwrap();
+    assert!(check.problems().is_empty(), "{:?}", check.problems());
+    assert!(check.tables >= 10, "{check:?}");
+    assert!(
+        check.images >= 10 + gifs.len() && check.images_loaded == check.images,
+        "{check:?}"
+    );
+    std::fs::remove_file(&shot).unwrap();
 }
 
 fn walk(dir: &Path) -> Vec<PathBuf> {

@@ -79,7 +79,7 @@ pub struct EvalConfig {
     pub seed: u64,
     /// Episodes stepped together (one policy call per step serves them all); bounds memory.
     pub batch_size: usize,
-    /// Scenario ids whose whole rollout is kept (for rollout logs and filmstrips).
+    /// Scenario ids whose whole rollout is kept (for rollout logs and pictures).
     pub keep_rollouts: Vec<String>,
     /// Object / roadgraph / signal padding, Waymax's defaults.
     pub convert: ConvertOptions,
@@ -146,7 +146,7 @@ impl EpisodeRecord {
     }
 }
 
-/// A kept rollout: everything the rollout logs and filmstrips draw.
+/// A kept rollout: everything the rollout logs and pictures (the `render` crate) draw.
 #[derive(Debug, Clone)]
 pub struct Rollout {
     /// The WOMD scenario id.

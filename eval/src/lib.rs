@@ -6,7 +6,7 @@
 //! learned [`policy::ObservationPolicy`] or a built-in reference). Outputs:
 //! per-episode records ([`episode::EpisodeRecord`], `episodes.csv`), the aggregated
 //! `table.csv` and `comparison.csv` ([`table`]), MCAP rollout logs ([`mcap_log`]),
-//! PNG filmstrips ([`filmstrip`]) and figures ([`figures`]), and `report.md` ([`report`]).
+//! figures ([`figures`]), and `report.md` ([`report`]); the `render` crate draws rollouts.
 //!
 //! Flow: [`episode::evaluate`] → [`aggregate::aggregate`] → [`table::write_table`] /
 //! [`table::compare`] → [`report::write_report`].
@@ -20,7 +20,6 @@ pub mod effects;
 pub mod episode;
 pub mod error;
 pub mod figures;
-pub mod filmstrip;
 pub mod geom;
 pub mod grid;
 pub mod map;

@@ -292,8 +292,11 @@ pub fn write_rollout_mcap(path: &Path, r: &Rollout) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     }
     let file = File::create(path).map_err(io_err(path))?;
+    // zstd chunks: the JSON messages of a real scene's episode shrink from ~4.5 MB; one
+    // compression thread keeps the bytes the same from run to run.
     let w = WriteOptions::new()
-        .compression(None)
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_threads(0)
         .profile("")
         .create(BufWriter::new(file))
         .map_err(|e| EvalError::Mcap {

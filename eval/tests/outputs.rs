@@ -1,4 +1,4 @@
-//! Aggregation, the CSV files, the comparison, rollout logs, filmstrips, figures and the
+//! Aggregation, the CSV files, the comparison, rollout logs, figures and the
 //! report.
 
 mod common;
@@ -352,7 +352,7 @@ fn comparison_differences_and_interval_membership() {
 }
 
 #[test]
-fn rollout_log_filmstrip_figures_and_report() {
+fn rollout_log_figures_and_report() {
     let mut b = road_scene("film", straight(10.0));
     add_lane(&mut b);
     b.static_object(
@@ -399,20 +399,6 @@ fn rollout_log_filmstrip_figures_and_report() {
     assert_eq!(per_topic["/flags"], 91);
     assert_eq!(per_topic["/scene"], 92);
     assert!((sdc_x[90] - (X0 + 90.0)).abs() < 0.05, "{}", sdc_x[90]);
-
-    let png = dir.path().join("film.png");
-    let steps = eval::filmstrip::default_steps(91, 5);
-    assert_eq!(steps, vec![10, 30, 50, 70, 90]);
-    eval::filmstrip::write_filmstrip(&png, r, &steps, 60.0).unwrap();
-    let head = std::fs::read(&png).unwrap();
-    assert_eq!(&head[1..4], b"PNG");
-    let width = u32::from_be_bytes([head[16], head[17], head[18], head[19]]);
-    let height = u32::from_be_bytes([head[20], head[21], head[22], head[23]]);
-    assert_eq!(
-        (width, height),
-        (5 * eval::filmstrip::FRAME_PX, eval::filmstrip::FRAME_PX)
-    );
-    assert!(eval::filmstrip::write_filmstrip(&png, r, &[95], 60.0).is_err());
 
     // Figures and the report from a two-agent table.
     let mut recs = out.records.clone();

@@ -38,6 +38,8 @@ pub enum Command {
     Train(TrainArgs),
     /// Closed-loop evaluation of trained agents (and the reference rows) on held-out scenarios.
     Eval(EvalArgs),
+    /// One scenario's episode as a GIF animation and a PNG filmstrip (and MCAP logs): a trained run or a reference driver, others compared side by side.
+    Show(ShowArgs),
     /// The same episodes on the native simulator and the real Waymax: per-step pose and metric differences, and each backend's speed.
     Parity(ParityArgs),
     /// One part of a stage, `--shard I/N` (what a cluster task runs; see docs/cluster.md).
@@ -192,6 +194,50 @@ pub struct EvalArgs {
     /// The same from a config file.
     #[arg(long, conflicts_with = "preset")]
     pub config: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct ShowArgs {
+    /// WOMD Scenario files (files, folders, globs, `name@N`) holding the scenario.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<String>,
+    /// The scenario id.
+    #[arg(long)]
+    pub scenario: String,
+    /// Who drives: a trained run as NAME=DIR (a folder with train.json and weights), or
+    /// expert_log, constant_velocity or expert_actions.
+    #[arg(long, value_name = "NAME=DIR|REFERENCE")]
+    pub agent: String,
+    /// More drivers of the same scenario, each in a panel of its own beside the first.
+    #[arg(long, value_name = "NAME=DIR|REFERENCE")]
+    pub compare: Vec<String>,
+    /// How the other objects move: log_replay (the study's protocol) or idm.
+    #[arg(long, value_enum, default_value_t = eval::SimAgentsChoice::LogReplay)]
+    pub sim_agents: eval::SimAgentsChoice,
+    /// The synthetic corpus' event labels (default: an events.csv beside the data); an event
+    /// scenario's actor is ringed.
+    #[arg(long)]
+    pub events: Option<PathBuf>,
+    /// The GIF to write; the filmstrip goes beside it as <stem>-filmstrip.png.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Steps in the filmstrip.
+    #[arg(long, default_value_t = 6)]
+    pub frames: usize,
+    /// Side of each panel's map view (pixels).
+    #[arg(long, default_value_t = 400)]
+    pub size: usize,
+    /// Also write each driver's episode as an MCAP log (Foxglove) beside the GIF.
+    #[arg(long)]
+    pub mcap: bool,
+    /// A trained run's best closed-loop validation weights instead of its final ones.
+    #[arg(long)]
+    pub best_validation: bool,
+    /// auto, cpu or cuda.
+    #[arg(long, value_enum, default_value_t = learn::device::DeviceChoice::Auto)]
+    pub device: learn::device::DeviceChoice,
+    #[command(flatten)]
+    pub backend: BackendArgs,
 }
 
 #[derive(Debug, Args)]

@@ -249,6 +249,9 @@ pub struct SuiteConfig {
     pub eval_corpus: Option<EvalCorpusConfig>,
     #[serde(default)]
     pub analysis: AnalysisSection,
+    /// The failure gallery under the results (`results/<name>/gallery/`).
+    #[serde(default)]
+    pub gallery: crate::gallery::GallerySection,
 }
 
 impl SuiteConfig {

@@ -7,12 +7,14 @@ mod cluster;
 mod config;
 mod convergence;
 mod curves;
+mod gallery;
 mod inspect;
 mod parity;
 mod policy;
 mod progress;
 mod realism;
 mod schedule;
+mod show;
 mod simcmd;
 mod stages;
 mod suite;
@@ -56,6 +58,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Train(args) => train_cmd(&args),
         cli::Command::ScheduleStudy(args) => schedule_cmd(&args),
         cli::Command::Parity(args) => parity::run(&args),
+        cli::Command::Show(args) => show::run(&args),
         cli::Command::Shard(cmd) => cluster::shard(&cmd),
         cli::Command::Merge(cmd) => cluster::merge(&cmd),
     }
@@ -192,6 +195,15 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
             backend.as_mut(),
         )?);
     }
+    let gallery = eval_gallery(
+        args,
+        &scenarios,
+        &records,
+        &analysis_of(&settings, &section, args.seed)?,
+        &section,
+        device,
+        backend.as_mut(),
+    )?;
     let published = suite::default_paths("eval", None, None, None).published;
     let header = format!(
         "# Evaluation\n\n- {} episodes, sim agents {}, seed {}, backend {}; batches of {}, {} bootstrap resamples{}",
@@ -205,9 +217,7 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
             .as_ref()
             .map_or(String::new(), |c| format!(" (from config `{}`)", c.name))
     );
-    let analysis = settings
-        .map_or_else(config::AnalysisSection::default, |c| c.analysis)
-        .to_config(section.bootstrap_resamples, args.seed)?;
+    let analysis = analysis_of(&settings, &section, args.seed)?;
     write_results(
         &args.out,
         &records,
@@ -217,11 +227,87 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
         &RunFacts {
             header,
             curves: Vec::new(),
-            sections: Vec::new(),
+            sections: vec![("Failure gallery".to_string(), gallery.markdown)],
         },
     )?;
     println!("results in {}", args.out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// `orchestrator eval`'s analysis: the config's section, else the default one.
+fn analysis_of(
+    settings: &Option<config::SuiteConfig>,
+    section: &config::EvalSection,
+    seed: u64,
+) -> anyhow::Result<eval::AnalysisConfig> {
+    settings
+        .as_ref()
+        .map_or_else(config::AnalysisSection::default, |c| c.analysis.clone())
+        .to_config(section.bootstrap_resamples, seed)
+}
+
+/// `orchestrator eval`'s failure gallery (`<out>/gallery/`), with the config's `gallery`
+/// section when one is named.
+fn eval_gallery(
+    args: &cli::EvalArgs,
+    scenarios: &[womd::Scenario],
+    records: &[eval::EpisodeRecord],
+    analysis: &eval::AnalysisConfig,
+    section: &config::EvalSection,
+    device: tch::Device,
+    backend: &mut dyn eval::StepBackend,
+) -> anyhow::Result<gallery::Gallery> {
+    let settings = match (&args.preset, &args.config) {
+        (Some(name), _) => Some(config::preset(name)?),
+        (None, Some(path)) => Some(config::SuiteConfig::from_file(path)?),
+        (None, None) => None,
+    };
+    let cfg = settings.map(|c| c.gallery).unwrap_or_default();
+    let strata = eval::Strata::single();
+    let entries = gallery::select(records, &strata, analysis, &cfg);
+    let eval_ids: Vec<String> = scenarios.iter().map(|s| s.id.clone()).collect();
+    let mut load = |ids: &std::collections::BTreeSet<String>| {
+        Ok(scenarios
+            .iter()
+            .filter(|s| ids.contains(&s.id))
+            .cloned()
+            .collect())
+    };
+    let specs: Vec<(String, std::path::PathBuf)> = args
+        .agents
+        .iter()
+        .filter_map(|spec| spec.split_once('='))
+        .map(|(n, d)| (n.to_string(), std::path::PathBuf::from(d)))
+        .collect();
+    let runs: Vec<gallery::GalleryRun> = specs
+        .iter()
+        .map(|(agent, dir)| gallery::GalleryRun {
+            agent,
+            seed: args.seed,
+            dir,
+        })
+        .collect();
+    let mut sources = gallery::GallerySources {
+        eval_ids: &eval_ids,
+        load: &mut load,
+        runs: &runs,
+        records,
+        strata: &strata,
+        protocol: analysis.primary_protocol,
+    };
+    let mut rollout = show::RolloutSettings {
+        eval: stages::evaluate::eval_config(section, args.seed, &[]),
+        checkpoint: section.checkpoint,
+        device,
+        backend,
+    };
+    gallery::write(
+        &args.out.join("gallery"),
+        &entries,
+        &cfg,
+        &mut sources,
+        &mut rollout,
+    )
 }
 
 fn synth_cmd(args: &cli::SynthArgs) -> anyhow::Result<ExitCode> {

@@ -346,6 +346,24 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         ));
     }
 
+    let gallery = suite_gallery(
+        cfg,
+        paths,
+        index,
+        &records,
+        &strata,
+        &analysis,
+        &runs,
+        device,
+        backend.as_mut(),
+    )?;
+    println!(
+        "gallery: {} entries, {:.1} MB in {}",
+        gallery.entries,
+        gallery.bytes as f64 / 1e6,
+        paths.results.join("gallery").display()
+    );
+
     let curves = crate::curves::by_agent(&runs);
     if let Some(v) = &sources.closed_loop {
         let rows = crate::convergence::of_agents(&curves, cfg.train.cql.steps, v.rollouts())?;
@@ -354,6 +372,7 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
             crate::convergence::section(&rows, v.rollouts()),
         ));
     }
+    sections.push(("Failure gallery".to_string(), gallery.markdown));
     let strata_line = if strata.is_stratified() {
         let counts: Vec<String> = strata
             .names
@@ -422,6 +441,54 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     write_skipped(&paths.results, &index.skipped)?;
     println!("results in {}", paths.results.display());
     Ok(())
+}
+
+/// The run's failure gallery (`<results>/gallery/`) from its main evaluation's records.
+#[allow(clippy::too_many_arguments)]
+fn suite_gallery(
+    cfg: &SuiteConfig,
+    paths: &SuitePaths,
+    index: &Index,
+    records: &[eval::EpisodeRecord],
+    strata: &eval::Strata,
+    analysis: &eval::AnalysisConfig,
+    runs: &[crate::stages::evaluate::TrainedRun],
+    device: tch::Device,
+    backend: &mut dyn eval::StepBackend,
+) -> anyhow::Result<crate::gallery::Gallery> {
+    let entries = crate::gallery::select(records, strata, analysis, &cfg.gallery);
+    let eval_ids: Vec<String> = index.eval.iter().cloned().collect();
+    let mut load =
+        |ids: &BTreeSet<String>| load_scenarios(index.eval_files(), ids, index.read_options());
+    let gallery_runs: Vec<crate::gallery::GalleryRun> = runs
+        .iter()
+        .map(|(agent, seed, dir)| crate::gallery::GalleryRun {
+            agent,
+            seed: *seed,
+            dir,
+        })
+        .collect();
+    let mut sources = crate::gallery::GallerySources {
+        eval_ids: &eval_ids,
+        load: &mut load,
+        runs: &gallery_runs,
+        records,
+        strata,
+        protocol: analysis.primary_protocol,
+    };
+    let mut settings = crate::show::RolloutSettings {
+        eval: crate::stages::evaluate::eval_config(&cfg.eval, 0, &[]),
+        checkpoint: cfg.eval.checkpoint,
+        device,
+        backend,
+    };
+    crate::gallery::write(
+        &paths.results.join("gallery"),
+        &entries,
+        &cfg.gallery,
+        &mut sources,
+        &mut settings,
+    )
 }
 
 /// The report header's line on input records `--skip-corrupt` passed over (none: no line).

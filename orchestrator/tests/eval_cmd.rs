@@ -21,6 +21,15 @@ fn eval(data: &Path, out: &Path, config: Option<&Path>) -> String {
         "eval failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
+    assert!(
+        out.join("report.html").exists(),
+        "report.html beside report.md"
+    );
+    let gallery = std::fs::read_to_string(out.join("gallery/README.md")).expect("a gallery");
+    assert!(
+        gallery.contains("nothing to draw"),
+        "no learned agent, no entry: {gallery}"
+    );
     std::fs::read_to_string(out.join("report.md")).expect("report.md written")
 }
 

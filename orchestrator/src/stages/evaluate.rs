@@ -160,12 +160,16 @@ pub fn run_driver(
     for r in &result.rollouts {
         let stem = &r.scenario_id;
         eval::mcap_log::write_rollout_mcap(&out.join(format!("{stem}.mcap")), r)?;
-        let steps = eval::filmstrip::default_steps(r.sim.num_steps, 6);
-        eval::filmstrip::write_filmstrip(
+        let panel = render::Panel {
+            rollout: r,
+            label: &name,
+        };
+        let mut episode = render::Episode::new(&[panel], None, render::Options::default())?;
+        let steps = render::default_steps(r.sim.num_steps, 6);
+        render::write_filmstrip(
             &out.join(format!("{stem}-filmstrip.png")),
-            r,
+            &mut episode,
             &steps,
-            60.0,
         )?;
     }
     if result.failures() > 0 {
@@ -284,13 +288,11 @@ pub fn write_results(
         findings: eval::effects::findings_markdown(&an),
         figures,
     };
-    eval::report::write_report(
-        &out.join("report.md"),
-        &facts.header,
-        &rows,
-        &comparison,
-        &parts,
-    )?;
+    let report = out.join("report.md");
+    eval::report::write_report(&report, &facts.header, &rows, &comparison, &parts)?;
+    let page = out.join("report.html");
+    report_page::write_page(&report, &page)
+        .with_context(|| format!("writing {}", page.display()))?;
     pb.finish_and_clear();
     Ok(an)
 }
