@@ -68,3 +68,10 @@ eval_corpus:
   seed: 1000
   event_share: 0.5
   min_event_scenarios: 280
+# Real WOMD scenes (../shared/, never copied into the repository): every run and reference
+# row evaluated on them too, under results/<name>/womd-real/; skipped, with a line in the
+# report, where the folder is absent.
+eval_sets:
+  - name: womd-real
+    data: ["../shared/data/womd-real/"]
+    optional: true

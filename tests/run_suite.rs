@@ -84,8 +84,24 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
             .any(|(p, _)| p.ends_with("CQL-H/seed-0/final.safetensors")),
         "`train` wrote its run into the suite's cache"
     );
-    let status = suite(&work_a, &res_a).status().unwrap();
+    // The two real WOMD records as an extra evaluation set, when the shared data is here.
+    let real = shared_dir().join("data/womd");
+    let mut first = suite(&work_a, &res_a);
+    if real.exists() {
+        first
+            .arg("--eval-set")
+            .arg(format!("womd={}", real.display()));
+    } else {
+        println!(
+            "SKIPPED: the --eval-set check: real WOMD records not found at {}",
+            real.display()
+        );
+    }
+    let status = first.status().unwrap();
     assert!(status.success(), "run-suite failed");
+    if real.exists() {
+        check_eval_set(&res_a.join("womd"), &res_a);
+    }
     let after = stamps(&work_a);
     for (path, when) in &staged {
         let now = after.iter().find(|(p, _)| p == path).map(|(_, t)| t);
@@ -365,7 +381,7 @@ fn check_gallery_and_page(results: &Path, report: &str) {
     );
     let Some(browser) = report_page::chromium::find() else {
         assert!(
-            std::env::var_os("REPORT_BROWSER_REQUIRED").is_none(),
+            std::env::var("REPORT_BROWSER_REQUIRED").as_deref() != Ok("1"),
             "REPORT_BROWSER_REQUIRED is set but no Chromium was found (apt-get install chromium)"
         );
         println!("SKIPPED: the browser check of report.html: no Chromium at /usr/bin/chromium");
@@ -380,6 +396,56 @@ fn check_gallery_and_page(results: &Path, report: &str) {
         "{check:?}"
     );
     std::fs::remove_file(&shot).unwrap();
+}
+
+fn shared_dir() -> PathBuf {
+    match std::env::var_os("WOMD_SHARED") {
+        Some(p) => PathBuf::from(p),
+        None => root().join("../shared"),
+    }
+}
+
+/// An evaluation set's folder: the same tables as the main evaluation on its 2 scenes, its
+/// report opening with the agents against constant velocity, its gallery kept out of git.
+fn check_eval_set(set: &Path, main: &Path) {
+    let table = std::fs::read_to_string(set.join("table.csv")).unwrap();
+    let header = split(table.lines().next().unwrap());
+    let (agent, episodes) = (
+        header.iter().position(|h| h == "agent").unwrap(),
+        header.iter().position(|h| h == "episodes").unwrap(),
+    );
+    for a in AGENTS.iter().chain(&["Expert (log)", "Constant velocity"]) {
+        assert!(
+            table.lines().any(|l| split(l)[agent] == *a),
+            "{a} in the set's table"
+        );
+    }
+    assert!(table
+        .lines()
+        .skip(1)
+        .all(|l| split(l)[episodes].parse::<usize>().unwrap() <= 2));
+    let report = std::fs::read_to_string(set.join("report.md")).unwrap();
+    let opening = report
+        .find("## Against constant velocity and the logged driver")
+        .expect("opening section");
+    assert!(
+        opening < report.find("## Results").unwrap(),
+        "the report opens with it"
+    );
+    assert!(report.contains("| CQL-AR |") && report.contains("road-edge points of type 15/16"));
+    for f in ["effects.csv", "report.html", "gallery/README.md"] {
+        assert!(set.join(f).exists(), "{f} written for the set");
+    }
+    let ignore = std::fs::read_to_string(set.join("gallery/.gitignore")).unwrap();
+    assert!(
+        ignore.lines().any(|l| l == "*"),
+        "a set's gallery is never committed"
+    );
+    let main_report = std::fs::read_to_string(main.join("report.md")).unwrap();
+    assert!(
+        main_report.contains("### Evaluation set `womd`"),
+        "the main report names the set"
+    );
 }
 
 fn walk(dir: &Path) -> Vec<PathBuf> {

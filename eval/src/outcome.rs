@@ -4,7 +4,9 @@
 //! Denominators: every rate counts every episode. A failed episode is never a success; an
 //! episode that failed before it could be simulated has no collision, off-road or red-light
 //! flag, and counts as flagged (a failure is never better than a collision), so its rate
-//! never silently drops it; the `failures` column says how many there were. Non-rate
+//! never silently drops it; the `failures` column says how many there were. A simulated
+//! episode whose flag is undefined (a data check: an off-road rule on a scene without road
+//! edges) is left out of that rate and of the success rate, never counted as 0. Non-rate
 //! metrics average the episodes where they are defined, and under the `study` protocol the
 //! successful episodes only.
 
@@ -84,12 +86,19 @@ impl Outcome {
     pub fn value(self, r: &EpisodeRecord, protocol: Protocol) -> Option<f64> {
         let unsimulated = r.failure.is_some();
         match self {
+            // A simulated episode whose flag a data check left undefined (an off-road rule
+            // on a scene without road edges) does not count; nor does its success.
+            Self::Metric(Metric::SuccessRate)
+                if !unsimulated && r.value(Metric::SuccessRate).is_none() =>
+            {
+                None
+            }
             Self::Metric(Metric::SuccessRate) => Some(f64::from(u8::from(r.is_success()))),
-            Self::Metric(m) if m.is_rate() => Some(
-                r.value(m)
-                    .filter(|v| v.is_finite())
-                    .unwrap_or(if unsimulated { 1.0 } else { 0.0 }),
-            ),
+            Self::Metric(m) if m.is_rate() => match r.value(m).filter(|v| v.is_finite()) {
+                Some(v) => Some(v),
+                None if unsimulated => Some(1.0),
+                None => None,
+            },
             Self::Metric(m) => {
                 if protocol.success_conditional() && !r.is_success() {
                     return None;
@@ -163,5 +172,28 @@ mod tests {
         assert_eq!(progression.value(&clean, p), Some(2.0));
         assert_eq!(progression.value(&crashed, p), None);
         assert_eq!(progression.value(&crashed, Protocol::Waymax), Some(2.0));
+    }
+
+    #[test]
+    fn a_flag_a_data_check_left_undefined_is_not_counted() {
+        let offroad = Outcome::Metric(Metric::OffroadRate);
+        let success = Outcome::Metric(Metric::SuccessRate);
+        let mut no_edges = record(Some(0.0), None, false);
+        no_edges.values[Metric::OffroadRate.index()] = None;
+        no_edges.values[Metric::SuccessRate.index()] = None;
+        for p in Protocol::ALL {
+            assert_eq!(offroad.value(&no_edges, p), None);
+            assert_eq!(success.value(&no_edges, p), None);
+            assert_eq!(
+                Outcome::Metric(Metric::CollisionRate).value(&no_edges, p),
+                Some(0.0)
+            );
+        }
+        // Failed before simulating still counts as flagged, never as absent.
+        let mut unsimulated = record(None, None, true);
+        unsimulated.values[Metric::OffroadRate.index()] = None;
+        unsimulated.values[Metric::SuccessRate.index()] = None;
+        assert_eq!(offroad.value(&unsimulated, Protocol::Study), Some(1.0));
+        assert_eq!(success.value(&unsimulated, Protocol::Study), Some(0.0));
     }
 }

@@ -74,6 +74,10 @@ pub enum ReferenceDriver {
 }
 
 impl ReferenceDriver {
+    /// Every reference driver.
+    pub const ALL: [ReferenceDriver; 3] =
+        [Self::ExpertLog, Self::ConstantVelocity, Self::ExpertActions];
+
     /// The name the command line uses.
     pub fn name(self) -> &'static str {
         match self {

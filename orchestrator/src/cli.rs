@@ -230,6 +230,10 @@ pub struct ShowArgs {
     /// Also write each driver's episode as an MCAP log (Foxglove) beside the GIF.
     #[arg(long)]
     pub mcap: bool,
+    /// Rows of each policy call: a trained run's episode is the evaluated one when this is the
+    /// evaluation's `eval.batch_size` (smoke 32, quick 64).
+    #[arg(long, default_value_t = 64)]
+    pub batch_size: usize,
     /// A trained run's best closed-loop validation weights instead of its final ones.
     #[arg(long)]
     pub best_validation: bool,
@@ -311,6 +315,11 @@ pub struct RunSuiteArgs {
     /// Results folder; default results/<name>.
     #[arg(long)]
     pub results_dir: Option<PathBuf>,
+    /// An extra evaluation set, NAME=FILES (comma-separated files, folders, globs): every run
+    /// and the reference rows are evaluated on it too, results in <results>/NAME/ (repeatable;
+    /// added to the config's eval_sets).
+    #[arg(long = "eval-set", value_name = "NAME=FILES")]
+    pub eval_sets: Vec<String>,
     /// `--backend` overrides the config's eval.backend.
     #[command(flatten)]
     pub backend: BackendArgs,

@@ -252,6 +252,9 @@ pub struct SuiteConfig {
     /// The failure gallery under the results (`results/<name>/gallery/`).
     #[serde(default)]
     pub gallery: crate::gallery::GallerySection,
+    /// Extra evaluation sets (real WOMD scenes, say), each under `results/<name>/<set>/`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub eval_sets: Vec<crate::eval_sets::EvalSetConfig>,
 }
 
 impl SuiteConfig {
@@ -261,6 +264,8 @@ impl SuiteConfig {
     }
 
     pub fn validate(&self) -> anyhow::Result<()> {
+        crate::eval_sets::validate_sets(&self.eval_sets)?;
+        self.gallery.validate()?;
         if self.seeds == 0 {
             bail!("config: seeds must be at least 1");
         }

@@ -52,6 +52,25 @@ impl Default for GallerySection {
     }
 }
 
+impl GallerySection {
+    /// Sizes a picture can be drawn at.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        if !(64..=1600).contains(&self.panel_px) {
+            anyhow::bail!(
+                "config: gallery.panel_px is {}, expected 64 to 1600",
+                self.panel_px
+            );
+        }
+        if !(1..=24).contains(&self.filmstrip_frames) {
+            anyhow::bail!(
+                "config: gallery.filmstrip_frames is {}, expected 1 to 24",
+                self.filmstrip_frames
+            );
+        }
+        Ok(())
+    }
+}
+
 /// Why an episode is in the gallery.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum EntryKind {
@@ -120,15 +139,11 @@ fn outcomes(
     out
 }
 
-const REFERENCES: [ReferenceDriver; 3] = [
-    ReferenceDriver::ExpertLog,
-    ReferenceDriver::ConstantVelocity,
-    ReferenceDriver::ExpertActions,
-];
-
 /// The reference driver whose records carry the name `agent` ("Expert (log)", …).
 fn reference_named(agent: &str) -> Option<ReferenceDriver> {
-    REFERENCES.into_iter().find(|r| r.driver().name() == agent)
+    ReferenceDriver::ALL
+        .into_iter()
+        .find(|r| r.driver().name() == agent)
 }
 
 fn is_reference(agent: &str) -> bool {
@@ -156,6 +171,8 @@ pub fn select(
     let by_agent = outcomes(records, protocol);
     let find = |agent: &str| by_agent.iter().find(|(a, _)| a == agent).map(|(_, m)| m);
     let logged = ReferenceDriver::ExpertLog.driver().name();
+    // The logged driver's records carry the evaluation's seed label (0 in a suite).
+    let logged_seed = |id: &str| find(&logged).and_then(|m| m.get(id)).map_or(0, |s| s[0].0);
     let long_tail = |id: &str| !strata.is_stratified() || strata.stratum_of(id) == 0;
     let mut entries = Vec::new();
     let share = |s: &SeedOutcomes| s.iter().filter(|o| o.1).count() as f64 / s.len().max(1) as f64;
@@ -186,7 +203,11 @@ pub fn select(
                         baseline: analysis.baseline.clone(),
                     },
                     scenario_id: id.clone(),
-                    drivers: vec![(agent.clone(), sa), (analysis.baseline.clone(), sb), (logged.clone(), 0)],
+                    drivers: vec![
+                        (agent.clone(), sa),
+                        (analysis.baseline.clone(), sb),
+                        (logged.clone(), logged_seed(id)),
+                    ],
                     title: format!(
                         "{agent} against {}, scenario {id}{}: {agent} collides in {} of {} seeds, {} in {} of {}",
                         analysis.baseline,
@@ -245,7 +266,7 @@ pub fn select(
             .take(MAX_FAILING_PANELS)
             .map(|(a, seed, _)| (a.clone(), *seed))
             .collect();
-        drivers.push((logged.clone(), 0));
+        drivers.push((logged.clone(), logged_seed(&id)));
         let lines: Vec<&str> = agents.iter().map(|(.., w)| w.as_str()).collect();
         entries.push(Entry {
             kind: EntryKind::Failure {
@@ -295,32 +316,79 @@ pub struct Gallery {
     pub bytes: u64,
 }
 
-/// The drivers' episodes of `ids`, each stepped in its evaluation batch.
+impl Gallery {
+    /// The report's section when the gallery could not be drawn: the results stand without it.
+    pub fn unavailable(err: &anyhow::Error) -> Self {
+        eprintln!("warning: the failure gallery could not be drawn: {err:#}");
+        Self {
+            markdown: format!("**The gallery could not be drawn**: {err:#}.\n"),
+            entries: 0,
+            bytes: 0,
+        }
+    }
+}
+
+/// The evaluation's batches (chunks of `batch` of the sorted ids) that hold any of `ids`.
+fn chunks_of(eval_ids: &[String], ids: &BTreeSet<String>, batch: usize) -> BTreeSet<usize> {
+    eval_ids
+        .iter()
+        .enumerate()
+        .filter(|(_, id)| ids.contains(*id))
+        .map(|(k, _)| k / batch)
+        .collect()
+}
+
+/// The scenarios of the evaluation's batches `chunks`, read once for every driver.
+fn load_chunks(
+    chunks: &BTreeSet<usize>,
+    batch: usize,
+    sources: &mut GallerySources,
+) -> anyhow::Result<BTreeMap<usize, Vec<Scenario>>> {
+    let ids = sources.eval_ids;
+    let wanted: BTreeSet<String> = chunks
+        .iter()
+        .flat_map(|&c| {
+            ids[c * batch..((c + 1) * batch).min(ids.len())]
+                .iter()
+                .cloned()
+        })
+        .collect();
+    let mut by_id: HashMap<String, Scenario> = (sources.load)(&wanted)?
+        .into_iter()
+        .map(|s| (s.id.clone(), s))
+        .collect();
+    let mut out = BTreeMap::new();
+    for &c in chunks {
+        let chunk: Vec<Scenario> = ids[c * batch..((c + 1) * batch).min(ids.len())]
+            .iter()
+            .filter_map(|id| by_id.remove(id))
+            .collect();
+        out.insert(c, chunk);
+    }
+    Ok(out)
+}
+
+/// A driver's episodes of `ids` (records labelled `seed`), each stepped in its evaluation
+/// batch: the whole batches are stepped again, in order, in one call, and each batch but the
+/// evaluation's last is exactly `batch` scenarios long, so the call's own batching is the
+/// evaluation's.
 fn replay(
     driver: &Driver,
+    seed: u64,
     ids: &BTreeSet<String>,
-    sources: &mut GallerySources,
+    chunks: &BTreeMap<usize, Vec<Scenario>>,
+    sources: &GallerySources,
     settings: &mut RolloutSettings,
 ) -> anyhow::Result<Vec<Rollout>> {
     let batch = settings.eval.batch_size.max(1);
-    let mut chunks: BTreeSet<usize> = BTreeSet::new();
-    for (k, id) in sources.eval_ids.iter().enumerate() {
-        if ids.contains(id) {
-            chunks.insert(k / batch);
-        }
-    }
-    let mut out = Vec::new();
-    for c in chunks {
-        let chunk: BTreeSet<String> = sources.eval_ids
-            [c * batch..((c + 1) * batch).min(sources.eval_ids.len())]
-            .iter()
-            .cloned()
-            .collect();
-        let scenarios = (sources.load)(&chunk)?;
-        let keep: Vec<String> = chunk.intersection(ids).cloned().collect();
-        out.extend(crate::show::rollouts(driver, &scenarios, &keep, settings)?);
-    }
-    Ok(out)
+    let scenarios: Vec<Scenario> = chunks_of(sources.eval_ids, ids, batch)
+        .iter()
+        .filter_map(|c| chunks.get(c))
+        .flatten()
+        .cloned()
+        .collect();
+    let keep: Vec<String> = ids.iter().cloned().collect();
+    Ok(crate::show::rollouts(driver, seed, &scenarios, &keep, settings)?.rollouts)
 }
 
 /// Whether a re-run episode has exactly the evaluated record's metrics.
@@ -376,10 +444,17 @@ pub fn write(
     let mut kept: HashMap<(String, u64, String), Rollout> = HashMap::new();
     let mut differing = Vec::new();
     let pb = crate::progress::bar("gallery", (wanted.len() + entries.len()) as u64);
+    let batch = settings.eval.batch_size.max(1);
+    let all_ids: BTreeSet<String> = entries.iter().map(|e| e.scenario_id.clone()).collect();
+    let chunks = load_chunks(
+        &chunks_of(sources.eval_ids, &all_ids, batch),
+        batch,
+        sources,
+    )?;
     for ((agent, seed), ids) in &wanted {
         pb.set_message(format!("{agent} seed {seed}"));
         let driver = driver_of(agent, *seed, sources.runs)?;
-        for r in replay(&driver, ids, sources, settings)? {
+        for r in replay(&driver, *seed, ids, &chunks, sources, settings)? {
             if !matches_record(&r, &record_index) {
                 differing.push(format!("{} seed {} on {}", r.agent, r.seed, r.scenario_id));
             }
@@ -411,14 +486,15 @@ pub fn write(
             .label(&e.scenario_id)
             .is_some_and(|l| !l.event.is_empty() && l.event != scoring::events::NO_EVENT);
         let event_actor = if is_event {
-            let ids: BTreeSet<String> = [e.scenario_id.clone()].into();
-            let scenario = (sources.load)(&ids)?;
-            scenario
-                .first()
+            chunks
+                .values()
+                .flatten()
+                .find(|s| s.id == e.scenario_id)
                 .and_then(|s| render::event_actor(s, &panels[0].1.scene))
         } else {
             None
         };
+
         let opts = render::Options {
             map_px: cfg.panel_px,
             ..render::Options::default()

@@ -7,6 +7,7 @@ mod cluster;
 mod config;
 mod convergence;
 mod curves;
+mod eval_sets;
 mod gallery;
 mod inspect;
 mod parity;
@@ -179,10 +180,14 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
             backend.as_mut(),
         )?);
     }
+    let mut names = std::collections::BTreeSet::new();
     for spec in &args.agents {
         let (name, dir) = spec
             .split_once('=')
             .with_context(|| format!("--agent {spec}: expected NAME=DIR"))?;
+        if !names.insert(name) {
+            anyhow::bail!("--agent {name} given twice: each evaluated run needs its own name");
+        }
         let out = args.out.join(stages::train::folder_name(name));
         records.extend(run_agent(
             &out,
@@ -203,7 +208,8 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
         &section,
         device,
         backend.as_mut(),
-    )?;
+    )
+    .unwrap_or_else(|e| gallery::Gallery::unavailable(&e));
     let published = suite::default_paths("eval", None, None, None).published;
     let header = format!(
         "# Evaluation\n\n- {} episodes, sim agents {}, seed {}, backend {}; batches of {}, {} bootstrap resamples{}",
@@ -325,6 +331,10 @@ fn run_suite(args: &cli::RunSuiteArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(b) = args.backend.backend {
         cfg.eval.backend = b;
+    }
+    for spec in &args.eval_sets {
+        cfg.eval_sets
+            .push(eval_sets::EvalSetConfig::from_flag(spec)?);
     }
     cfg.validate()?;
     let mut paths = suite_paths(&cfg.name, &args.suite, args.results_dir.clone());

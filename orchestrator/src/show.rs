@@ -41,11 +41,7 @@ impl Driver {
                 dir,
             });
         }
-        for r in [
-            ReferenceDriver::ExpertLog,
-            ReferenceDriver::ConstantVelocity,
-            ReferenceDriver::ExpertActions,
-        ] {
+        for r in ReferenceDriver::ALL {
             if spec == r.name() {
                 return Ok(Self::Reference(r));
             }
@@ -100,17 +96,19 @@ pub struct RolloutSettings<'a> {
     pub backend: &'a mut dyn StepBackend,
 }
 
-/// The episodes of `driver` on `scenarios`, keeping the rollouts of `keep` (in the order of
-/// `scenarios`). Scenarios are stepped in batches of `settings.eval.batch_size`, as the
-/// evaluation stepped them.
+/// The episodes of `driver` on `scenarios` with records labelled `seed`, keeping the
+/// rollouts of `keep` (in the order of `scenarios`; a scenario that fails before simulating
+/// has a record and no rollout). Scenarios are stepped in batches of
+/// `settings.eval.batch_size`, as the evaluation stepped them.
 pub fn rollouts(
     driver: &Driver,
+    seed: u64,
     scenarios: &[Scenario],
     keep: &[String],
     settings: &mut RolloutSettings,
-) -> anyhow::Result<Vec<Rollout>> {
+) -> anyhow::Result<eval::EvalOutput> {
     let cfg = EvalConfig {
-        seed: driver.seed(),
+        seed,
         keep_rollouts: keep.to_vec(),
         ..settings.eval.clone()
     };
@@ -129,7 +127,7 @@ pub fn rollouts(
         }
     }
     .with_context(|| format!("running {} for the pictures", driver.label()))?;
-    Ok(out.rollouts)
+    Ok(out)
 }
 
 /// What [`write_episode`] wrote.
@@ -252,6 +250,7 @@ pub fn run(args: &ShowArgs) -> anyhow::Result<ExitCode> {
     let mut settings = RolloutSettings {
         eval: EvalConfig {
             sim_agents: args.sim_agents,
+            batch_size: args.batch_size.max(1),
             ..EvalConfig::default()
         },
         checkpoint: if args.best_validation {
@@ -265,13 +264,21 @@ pub fn run(args: &ShowArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     let mut kept = Vec::new();
     for d in &drivers {
-        let mut r = rollouts(
-            d,
-            &scenarios,
-            &ids.iter().cloned().collect::<Vec<_>>(),
-            &mut settings,
-        )?;
-        kept.push((d.label(), r.remove(0)));
+        let keep: Vec<String> = ids.iter().cloned().collect();
+        let mut out = rollouts(d, d.seed(), &scenarios, &keep, &mut settings)?;
+        if out.rollouts.is_empty() {
+            let why = out
+                .records
+                .iter()
+                .find_map(|r| r.failure.as_ref())
+                .map_or("no rollout was kept".to_string(), |f| f.reason.clone());
+            anyhow::bail!(
+                "scenario {} cannot be simulated for {}: {why}",
+                args.scenario,
+                d.label()
+            );
+        }
+        kept.push((d.label(), out.rollouts.remove(0)));
     }
     let simulated = started.elapsed();
     let event_actor = is_event

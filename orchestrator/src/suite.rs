@@ -118,6 +118,16 @@ const CRITICAL_TOP_SHARE: f64 = 0.1;
 /// decile of the training scenarios' scores; the scorer's cut is fitted on training
 /// scenarios only, and the prevalence is the training share above it.
 fn score_strata(cfg: &SuiteConfig, scores: &Scores, index: &Index) -> anyhow::Result<eval::Strata> {
+    let scenarios = load_scenarios(index.eval_files(), &index.eval, index.read_options())?;
+    score_strata_of(cfg, scores, &scenarios)
+}
+
+/// [`score_strata`] of any evaluation scenarios (an evaluation set's).
+pub fn score_strata_of(
+    cfg: &SuiteConfig,
+    scores: &Scores,
+    scenarios: &[womd::Scenario],
+) -> anyhow::Result<eval::Strata> {
     let path = scores.path(scoring::ScoreKind::Heuristic, scoring::Level::Scenario);
     let (_, train) = scoring::read_scenario_scores(&path, None).with_context(|| {
         format!(
@@ -126,9 +136,8 @@ fn score_strata(cfg: &SuiteConfig, scores: &Scores, index: &Index) -> anyhow::Re
         )
     })?;
     let train: Vec<f64> = train.values().map(|&v| v as f64).collect();
-    let scenarios = load_scenarios(index.eval_files(), &index.eval, index.read_options())?;
     let mut eval_scores = Vec::with_capacity(scenarios.len());
-    for s in &scenarios {
+    for s in scenarios {
         let h = scoring::heuristic::score_scenario(s, &cfg.scoring.heuristic)
             .with_context(|| format!("scoring evaluation scenario {}", s.id))?;
         eval_scores.push((s.id.clone(), h.scenario_score));
@@ -356,13 +365,41 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         &runs,
         device,
         backend.as_mut(),
-    )?;
+    )
+    .unwrap_or_else(|e| crate::gallery::Gallery::unavailable(&e));
     println!(
         "gallery: {} entries, {:.1} MB in {}",
         gallery.entries,
         gallery.bytes as f64 / 1e6,
         paths.results.join("gallery").display()
     );
+
+    let mut set_lines = Vec::new();
+    for set in &cfg.eval_sets {
+        let files = match crate::eval_sets::resolve(set)? {
+            crate::eval_sets::Resolved::Files(f) => f,
+            crate::eval_sets::Resolved::Skipped(line) => {
+                println!("{line}");
+                set_lines.push(format!("- {line}"));
+                continue;
+            }
+        };
+        let inputs = SetInputs {
+            cfg,
+            paths,
+            index,
+            store_key,
+            scores,
+            analysis: &analysis,
+            runs: &runs,
+            device,
+        };
+        let opening = evaluate_set(set, &files, &inputs, backend.as_mut())?;
+        set_lines.push(format!(
+            "\n### Evaluation set `{0}` ([`{0}/report.md`]({0}/report.md))\n\n{opening}",
+            set.name
+        ));
+    }
 
     let curves = crate::curves::by_agent(&runs);
     if let Some(v) = &sources.closed_loop {
@@ -420,7 +457,15 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         std::thread::available_parallelism().map_or(1, |n| n.get()),
         work.display(),
     ) + &strata_line
-        + &skipped_line(&index.skipped);
+        + &skipped_line(&index.skipped)
+        + &if set_lines.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "\n\n## Evaluation sets: against constant velocity and the logged driver\n\n{}",
+                set_lines.join("\n")
+            )
+        };
     write_results(
         &paths.results,
         &records,
@@ -489,6 +534,172 @@ fn suite_gallery(
         &mut sources,
         &mut settings,
     )
+}
+
+/// What an evaluation set's stage reads from the run.
+struct SetInputs<'a> {
+    cfg: &'a SuiteConfig,
+    paths: &'a SuitePaths,
+    index: &'a Index,
+    store_key: &'a str,
+    scores: &'a Scores,
+    analysis: &'a eval::AnalysisConfig,
+    runs: &'a [crate::stages::evaluate::TrainedRun],
+    device: tch::Device,
+}
+
+/// Evaluates the references and every run on one evaluation set (cached like the main
+/// evaluation), applies the data checks, and writes its results, report and gallery under
+/// `<results>/<set>/`; returns its report's opening section.
+fn evaluate_set(
+    set: &crate::eval_sets::EvalSetConfig,
+    files: &[PathBuf],
+    inputs: &SetInputs,
+    backend: &mut dyn eval::StepBackend,
+) -> anyhow::Result<String> {
+    use crate::eval_sets as sets;
+    let SetInputs {
+        cfg,
+        paths,
+        index,
+        store_key,
+        scores,
+        analysis,
+        runs,
+        device,
+    } = *inputs;
+    let opts = womd::ReadOptions::default();
+    let ids: BTreeSet<String> = crate::stages::data::scenario_ids(files, opts)
+        .with_context(|| format!("evaluation set {}", set.name))?
+        .0
+        .into_keys()
+        .collect();
+    let scenarios = load_scenarios(files, &ids, opts)?;
+    let file_list: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    let id_list: Vec<&str> = ids.iter().map(String::as_str).collect();
+    let (main_key, main_root) = eval_stage(&paths.work, store_key, cfg, runs, backend.name())?;
+    let key = crate::stages::stable_hash(&[
+        "evaluation set",
+        &main_key,
+        &set.name,
+        &file_list.join(","),
+        &id_list.join(","),
+    ]);
+    let root = main_root.with_file_name(format!(
+        "{}-set-{}-{}",
+        main_root
+            .file_name()
+            .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+        set.name,
+        &key[..8]
+    ));
+    let mut records = if is_done(&root, &key) {
+        read_records(&root.join(RECORDS))?
+    } else {
+        println!("evaluation set {}: {} scenes", set.name, scenarios.len());
+        let records = evaluate_all(&root, &scenarios, runs, &cfg.eval, &[], device, backend)?;
+        write_records(&root.join(RECORDS), &records)?;
+        mark_done(&root, &key, &set)?;
+        records
+    };
+    let mut checks = sets::DataChecks {
+        no_road_edges: scenarios
+            .iter()
+            .filter(|s| !sets::has_road_edges(s))
+            .map(|s| s.id.clone())
+            .collect(),
+        in_training: ids
+            .iter()
+            .filter(|id| index.train.contains(*id) || index.validation.contains(*id))
+            .count(),
+        ..Default::default()
+    };
+    sets::logged_driver_notes(&records, &mut checks);
+    sets::undefine_offroad(
+        &mut records,
+        &checks.no_road_edges.iter().cloned().collect(),
+    );
+    let strata = score_strata_of(cfg, scores, &scenarios)?;
+    let opening = sets::against_references_markdown(&records, &strata, analysis);
+    let out = paths.results.join(&set.name);
+
+    let entries = crate::gallery::select(&records, &strata, analysis, &cfg.gallery);
+    let eval_ids: Vec<String> = ids.iter().cloned().collect();
+    let mut load = |want: &BTreeSet<String>| -> anyhow::Result<Vec<womd::Scenario>> {
+        Ok(scenarios
+            .iter()
+            .filter(|s| want.contains(&s.id))
+            .cloned()
+            .collect())
+    };
+    let gallery_runs: Vec<crate::gallery::GalleryRun> = runs
+        .iter()
+        .map(|(agent, seed, dir)| crate::gallery::GalleryRun {
+            agent,
+            seed: *seed,
+            dir,
+        })
+        .collect();
+    let mut sources = crate::gallery::GallerySources {
+        eval_ids: &eval_ids,
+        load: &mut load,
+        runs: &gallery_runs,
+        records: &records,
+        strata: &strata,
+        protocol: analysis.primary_protocol,
+    };
+    let mut settings = crate::show::RolloutSettings {
+        eval: crate::stages::evaluate::eval_config(&cfg.eval, 0, &[]),
+        checkpoint: cfg.eval.checkpoint,
+        device,
+        backend,
+    };
+    let gallery_dir = out.join("gallery");
+    let gallery = crate::gallery::write(
+        &gallery_dir,
+        &entries,
+        &cfg.gallery,
+        &mut sources,
+        &mut settings,
+    )
+    .unwrap_or_else(|e| crate::gallery::Gallery::unavailable(&e));
+    // An evaluation set is the user's data (real WOMD scenes are licensed): its pictures are
+    // never committed by accident.
+    std::fs::create_dir_all(&gallery_dir)
+        .with_context(|| format!("creating {}", gallery_dir.display()))?;
+    std::fs::write(
+        gallery_dir.join(".gitignore"),
+        "# pictures of an evaluation set's scenes: not for the repository\n*\n",
+    )
+    .with_context(|| format!("writing {}/.gitignore", gallery_dir.display()))?;
+
+    let header = format!(
+        "# Results: run `{}`, evaluation set `{}`\n\n- {} scenes from {}; the trained runs and reference rows of          `../report.md`, evaluated as the main evaluation (sim agents {}, backend {})\n- strata: {}\n{}\n         ## Against constant velocity and the logged driver\n\n{opening}",
+        cfg.name,
+        set.name,
+        scenarios.len(),
+        set.data.join(" "),
+        cfg.eval.sim_agents,
+        settings.backend.name(),
+        strata.source,
+        sets::checks_markdown(&checks, scenarios.len()),
+    );
+    write_results(
+        &out,
+        &records,
+        &strata,
+        analysis,
+        &paths.published,
+        &RunFacts {
+            header,
+            curves: Vec::new(),
+            sections: vec![("Failure gallery".to_string(), gallery.markdown)],
+        },
+    )?;
+    Ok(format!(
+        "{}\n{opening}",
+        sets::checks_markdown(&checks, scenarios.len())
+    ))
 }
 
 /// The report header's line on input records `--skip-corrupt` passed over (none: no line).

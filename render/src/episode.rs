@@ -236,6 +236,16 @@ impl<'a> Episode<'a> {
                     .map(|s| [s.x as f64, s.y as f64]),
             );
         }
+        if points.is_empty() {
+            // No valid SDC position at all: show the whole map.
+            points.extend(
+                first
+                    .map
+                    .polylines
+                    .iter()
+                    .flat_map(|p| p.points.iter().copied()),
+            );
+        }
         let view = View::fit(points.into_iter(), &opts);
         let map_layer = map_layer(first, &view, opts.map_px);
         let panels = panels
@@ -278,6 +288,11 @@ impl<'a> Episode<'a> {
         let (w, h) = self.panel_size();
         let n = self.panels.len();
         (n * w + (n - 1) * GAP_PX, h)
+    }
+
+    /// Panels (drivers) side by side.
+    pub fn panel_count(&self) -> usize {
+        self.panels.len()
     }
 
     /// The first step each panel's episode flags a collision (either protocol).
@@ -324,20 +339,6 @@ impl<'a> Episode<'a> {
             .collect();
         c.polyline(&path, 2, p.colour);
         draw_signals(&mut c, r, t, &view);
-        let colliders = p.marks.colliders[t].as_deref().unwrap_or(&[]);
-        for o in 0..traj.num_objects {
-            if o == sdc || !traj.valid[traj.idx(o, t)] {
-                continue;
-            }
-            let corners = traj.box_at(o, t).corners().map(|q| view.px32(q));
-            c.fill_polygon(&corners, object_colour(r.scene.metadata.object_type[o]));
-            let (width, colour) = if colliders.contains(&o) {
-                (3, palette::COLLISION)
-            } else {
-                (1, palette::BLACK)
-            };
-            c.outline(&corners, width, colour);
-        }
         if let Some(e) = self.event_actor.filter(|&e| e < traj.num_objects) {
             if traj.valid[traj.idx(e, t)] {
                 let b = traj.box_at(e, t);
@@ -354,6 +355,20 @@ impl<'a> Episode<'a> {
                 );
             }
         }
+        let colliders = p.marks.colliders[t].as_deref().unwrap_or(&[]);
+        for o in 0..traj.num_objects {
+            if o == sdc || !traj.valid[traj.idx(o, t)] {
+                continue;
+            }
+            let corners = traj.box_at(o, t).corners().map(|q| view.px32(q));
+            c.fill_polygon(&corners, object_colour(r.scene.metadata.object_type[o]));
+            let (width, colour) = if colliders.contains(&o) {
+                (3, palette::COLLISION)
+            } else {
+                (1, palette::BLACK)
+            };
+            c.outline(&corners, width, colour);
+        }
         let log = &r.scene.log;
         if t < log.num_steps && log.valid[log.idx(sdc, t)] {
             let ghost = log.box_at(sdc, t).corners().map(|q| view.px32(q));
@@ -364,6 +379,8 @@ impl<'a> Episode<'a> {
             c.fill_polygon(&corners, p.colour);
             if p.marks.offroad[t] {
                 c.outline(&corners, 3, palette::OFFROAD);
+            } else if p.marks.offroad_study[t] {
+                c.outline(&corners, 2, palette::GREY_TEXT);
             } else {
                 c.outline(&corners, 1, palette::BLACK);
             }

@@ -34,7 +34,7 @@ pub fn filmstrip(episode: &mut Episode, steps: &[usize]) -> Result<Canvas> {
         )));
     }
     let (pw, ph) = episode.panel_size();
-    let rows = episode.first_collision().len();
+    let rows = episode.panel_count();
     let (w, h) = (
         steps.len() * (pw + GAP_PX) - GAP_PX,
         rows * (ph + GAP_PX) - GAP_PX,

@@ -8,8 +8,9 @@ use ab_glyph::{Font as _, FontRef, PxScale, ScaleFont as _};
 use crate::canvas::Canvas;
 use crate::palette::Colour;
 
-/// Coverage above which a pixel takes the text colour.
-const INK: f32 = 0.42;
+/// Coverage above which a pixel takes the text colour: low enough that the one-pixel
+/// crossbars of `f` and `t` at 11 px (coverage ≈ 0.3) are kept.
+const INK: f32 = 0.25;
 
 struct Glyph {
     /// Offset of the bitmap's top-left from the pen position at the baseline's top.
@@ -161,6 +162,18 @@ mod tests {
             .all(|&(x, y)| x >= 10 && (x as i64) <= end && y >= 5 && (y as i64) < 5 + f.line_px));
         assert!(f.width("WWW") > f.width("iii"));
         assert_eq!(f.width(""), 0);
+        // The one-pixel crossbars of `f` and `t` at the footer's 11 px survive the threshold:
+        // some row of each glyph is inked across at least 3 pixels.
+        let mut small = Font::new(11.0);
+        for ch in ["f", "t"] {
+            let mut c = Canvas::new(20, 20, 0);
+            small.draw(&mut c, 2, 2, ch, 1);
+            let widest = (0..20)
+                .map(|y| (0..20).filter(|&x| c.get(x, y) == Some(1)).count())
+                .max()
+                .unwrap();
+            assert!(widest >= 3, "{ch}: widest inked row {widest} px");
+        }
         // A glyph the font lacks advances without ink instead of failing.
         let mut c = Canvas::new(50, 30, 0);
         f.draw(&mut c, 0, 0, "\u{10FFFD}", 1);

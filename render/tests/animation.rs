@@ -115,6 +115,13 @@ fn a_collision_is_marked_from_its_step_on_and_the_event_actor_is_ringed() {
         count_in(&frames[k_hit], 0, split, palette::COLLISION) > 50,
         "the collision frame is marked"
     );
+    // Every later flagged step is marked too.
+    for t in hit..cv.sim.num_steps {
+        if cv.waymax.steps.collision[t] || cv.study.steps.collision[t] {
+            let marked = count_in(&frames[t - INIT_STEPS], 0, split, palette::COLLISION);
+            assert!(marked > 50, "step {t} is flagged and marked ({marked} px)");
+        }
+    }
     // The SDC in its panel's colour in every frame; the event actor ringed while valid.
     assert!(frames
         .iter()
@@ -226,10 +233,9 @@ fn a_real_womd_scene_animates_with_every_frame() {
         );
         assert!(count_in(f, split, f.width, palette::driver(1)) > 0);
     }
-    // The logged driver's panel draws its SDC exactly over the ghost: no ghost fill shows.
-    let first_log = ep.first_collision()[1];
-    assert!(
-        first_log.is_none(),
-        "the logged SDC of this scene does not collide"
-    );
+    // Both panels draw their SDC and the logged SDC's ghost outline.
+    let last = frames.last().unwrap();
+    assert!(count_in(last, 0, split, palette::GHOST) > 0);
+    assert!(count_in(last, 0, split, palette::driver(0)) > 0);
+    assert!(count_in(last, split, last.width, palette::driver(1)) > 0);
 }
