@@ -154,3 +154,14 @@ analysis:
   primary_protocol: study
   alpha: 0.05
   power: 0.8
+gallery:
+  disagreements: 1
+  failures: 1
+  mcap_entries: 1
+  panel_px: 320
+  filmstrip_frames: 4
+eval_sets:
+- name: womd-real
+  data:
+  - ../shared/data/womd-real/
+  optional: true
