@@ -79,6 +79,7 @@ mod tests {
             failure: None,
             collision_at_fault: None,
             offroad_clauses: None,
+            failure_cause: None,
         }
     }
 

@@ -124,6 +124,11 @@ pub struct EpisodeRecord {
     /// of simulated episodes; `None` otherwise and in records written before it existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offroad_clauses: Option<crate::metrics::OffroadClauses>,
+    /// Why the episode failed under this protocol ([`crate::cause::Cause::name`]); `None`
+    /// for an episode the protocol flags nothing in, one that failed before simulating, and
+    /// records written before causes existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure_cause: Option<String>,
 }
 
 impl EpisodeRecord {
@@ -281,6 +286,7 @@ pub fn evaluate_with(
                                     failure: Some(failure.clone()),
                                     collision_at_fault: None,
                                     offroad_clauses: None,
+                                    failure_cause: None,
                                 }
                             })
                             .collect();
@@ -313,6 +319,8 @@ pub fn evaluate_with(
                                     failure: failure.clone(),
                                     collision_at_fault: r.collision_at_fault,
                                     offroad_clauses: r.offroad_clauses,
+                                    failure_cause: crate::cause::cause(&view, r)
+                                        .map(|c| c.name().to_string()),
                                 }
                             })
                             .collect();

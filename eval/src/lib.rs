@@ -15,6 +15,7 @@
 
 pub mod aggregate;
 pub mod backend;
+pub mod cause;
 pub mod closed_loop;
 pub mod effects;
 pub mod episode;

@@ -136,6 +136,7 @@ mod tests {
             }),
             collision_at_fault: at_fault,
             offroad_clauses: None,
+            failure_cause: None,
         }
     }
 

@@ -90,6 +90,7 @@ pub fn episodes_header() -> Vec<String> {
             .iter()
             .map(|n| format!("offroad_{n}_step")),
     );
+    h.push("failure_cause".to_string());
     h
 }
 
@@ -139,6 +140,7 @@ pub fn write_episodes(path: &Path, records: &[EpisodeRecord], strata: &Strata) -
                 .iter()
                 .map(|t| t.map_or(String::new(), |t| t.to_string())),
         );
+        f.push(csv_field(r.failure_cause.as_deref().unwrap_or("")));
         let _ = writeln!(s, "{}", f.join(","));
     }
     write_file(path, &s)

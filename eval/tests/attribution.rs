@@ -68,6 +68,14 @@ fn excuses(out: &EvalOutput) -> Vec<Option<Excuse>> {
         .collect()
 }
 
+/// The failure cause both protocols' records name (`eval::cause`).
+fn causes(out: &EvalOutput) -> Vec<Option<&str>> {
+    out.records
+        .iter()
+        .map(|r| r.failure_cause.as_deref())
+        .collect()
+}
+
 /// `poses` moved by `dx` along x and `dy` across.
 fn shifted(poses: &[Option<Pose>], dx: f64, dy: f64) -> Vec<Option<Pose>> {
     poses
@@ -103,6 +111,7 @@ fn rear_ended_while_slower_than_the_log_is_not_at_fault() {
     assert_eq!(at_fault(&out), Some(false));
     assert_eq!(excuses(&out), vec![Some(Excuse::RearEndedWhileTrailing)]);
     assert_eq!(out.records[0].at_fault_collision(), Some(0.0));
+    assert_eq!(causes(&out), vec![Some("struck_from_behind"); 2]);
 }
 
 #[test]
@@ -135,6 +144,7 @@ fn driving_into_a_stopped_car_ahead_is_at_fault() {
     assert_eq!(at_fault(&out), Some(true));
     assert_eq!(excuses(&out), vec![None]);
     assert_eq!(out.records[0].at_fault_collision(), Some(1.0));
+    assert_eq!(causes(&out), vec![Some("rear_ended_leader"); 2]);
 }
 
 /// Steers left at κ = 0.01 1/m for 2 s, then right for 2 s (a 4 m lane change at 10 m/s).
@@ -180,6 +190,15 @@ fn side_swipe_during_a_lane_change_is_at_fault() {
     excuses(&out);
     assert_eq!(at_fault(&out), Some(true));
     assert_eq!(excuses(&out), vec![None]);
+    // Beside it, heading the same way and behind its centre: the overtaker runs into the
+    // SDC's flank, which the heading rule reads as a same-way contact from behind.
+    assert!(
+        causes(&out)
+            .iter()
+            .all(|c| matches!(c, Some("struck_from_behind" | "rear_ended_leader"))),
+        "{:?}",
+        causes(&out)
+    );
 }
 
 #[test]
@@ -190,6 +209,17 @@ fn no_collision_has_no_attribution() {
     for r in &out.records {
         assert_eq!(r.value(Metric::CollisionRate), Some(0.0));
         assert_eq!(r.at_fault_collision(), Some(0.0));
+        // No contact to name (the study rule's off-road may still flag the log here).
+        let contact = [
+            "rear_ended_leader",
+            "struck_from_behind",
+            "side_impact",
+            "head_on",
+        ];
+        assert!(
+            !contact.contains(&r.failure_cause.as_deref().unwrap_or("")),
+            "{r:?}"
+        );
     }
 }
 

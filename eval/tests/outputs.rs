@@ -34,6 +34,7 @@ fn rec(
         failure: None,
         collision_at_fault: (!success).then_some(true),
         offroad_clauses: None,
+        failure_cause: None,
     }
 }
 

@@ -403,6 +403,7 @@ mod tests {
             failure: None,
             collision_at_fault: collided.then_some(true),
             offroad_clauses: None,
+            failure_cause: None,
         }
     }
 

@@ -169,6 +169,14 @@ pub fn select(
 ) -> Vec<Entry> {
     let protocol = analysis.primary_protocol;
     let by_agent = outcomes(records, protocol);
+    let cause_of = |agent: &str, seed: u64, id: &str| {
+        records
+            .iter()
+            .find(|r| {
+                r.protocol == protocol && r.agent == agent && r.seed == seed && r.scenario_id == id
+            })
+            .and_then(|r| r.failure_cause.clone())
+    };
     let find = |agent: &str| by_agent.iter().find(|(a, _)| a == agent).map(|(_, m)| m);
     let logged = ReferenceDriver::ExpertLog.driver().name();
     // The logged driver's records carry the evaluation's seed label (0 in a suite).
@@ -250,8 +258,10 @@ pub fn select(
         for (k, collided, id, s) in ranked.into_iter().take(cfg.failures) {
             let seed = s.iter().find(|o| failed(o)).map_or(s[0].0, |o| o.0);
             let offroad = s.iter().filter(|o| o.2).count();
+            let cause =
+                cause_of(agent, seed, id).map_or(String::new(), |c| format!("; seed {seed}: {c}"));
             let what = format!(
-                "{agent} fails in {k} of {} seeds (collision in {collided}, off-road in {offroad})",
+                "{agent} fails in {k} of {} seeds (collision in {collided}, off-road in {offroad}{cause})",
                 s.len()
             );
             match failing.iter_mut().find(|(sid, _)| sid == id) {
@@ -612,6 +622,7 @@ mod tests {
             failure: None,
             collision_at_fault: collided.then_some(true),
             offroad_clauses: None,
+            failure_cause: None,
         }
     }
 

@@ -20,6 +20,10 @@ pub type TrainedRun = (&'static str, u64, PathBuf);
 /// Every episode record of a finished evaluation stage, lossless (`records.json`).
 pub const RECORDS: &str = "records.json";
 
+/// What the records hold; a change makes every cached evaluation run again ("2": each record
+/// names its failure's cause).
+const RECORDS_VERSION: &str = "records 2: failure causes";
+
 /// The evaluation stage's key and folder: the store, the eval and train configs, the runs and
 /// the backend. The folder is `<work>/eval-<hash>`; `DONE.json` there holds the key.
 pub fn eval_stage(
@@ -43,6 +47,7 @@ pub fn eval_stage(
     let run_list: Vec<String> = runs.iter().map(|(a, s, _)| format!("{a}/{s}")).collect();
     let key = stable_hash(&[
         "evaluate",
+        RECORDS_VERSION,
         store_key,
         &eval,
         &train,
@@ -274,6 +279,10 @@ pub fn write_results(
             (
                 "Agreement with the published ordering".to_string(),
                 eval::effects::rank_markdown(&an, &published_rows),
+            ),
+            (
+                "Why episodes fail (`waymax` protocol)".to_string(),
+                eval::cause::breakdown_markdown(records, Protocol::Waymax),
             ),
             (
                 "Which off-road clause fires".to_string(),
