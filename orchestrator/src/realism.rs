@@ -1,5 +1,5 @@
 //! `orchestrator realism`: the realism report of a synthetic corpus against real WOMD
-//! records (issue 19): `report.md` and `realism.csv` (the same statistics side by side)
+//! records (issue 19): `report.md` (and its `report.html`) and `realism.csv` (the same statistics side by side)
 //! and one PNG histogram per distribution. Only corpus-level aggregates are written, never
 //! per-scenario values of the real records (the WOMD licence).
 
@@ -100,7 +100,7 @@ pub fn run(args: &RealismArgs) -> anyhow::Result<ExitCode> {
     let mut figures = Vec::new();
     for h in realism::histograms(&synth, &real) {
         plot(&args.out, &h)?;
-        figures.push(format!("- `{}.png`: {}", h.name, h.title));
+        figures.push(format!("![{}]({}.png)\n", h.title, h.name));
     }
     let report = format!(
         "# Realism report\n\n\
@@ -118,6 +118,9 @@ pub fn run(args: &RealismArgs) -> anyhow::Result<ExitCode> {
         std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))
     };
     write("report.md", &report)?;
+    let page = args.out.join("report.html");
+    report_page::write_page(&args.out.join("report.md"), &page)
+        .with_context(|| format!("writing {}", page.display()))?;
     write("realism.csv", &realism::csv(&rows))?;
     println!("{}", realism::markdown(&rows));
     println!("realism report in {}", args.out.display());
