@@ -484,7 +484,11 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     )?;
     crate::backend::record(&paths.results, backend.as_ref())?;
     write_skipped(&paths.results, &index.skipped)?;
-    println!("results in {}", paths.results.display());
+    println!(
+        "results in {0}; look first at {0}/report.html (open it in a browser) and the failure \
+         gallery {0}/gallery/README.md",
+        paths.results.display()
+    );
     Ok(())
 }
 
