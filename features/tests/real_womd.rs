@@ -11,7 +11,9 @@ use womd::{FeatureKind, ReadOptions, Scenario};
 
 mod common;
 
-fn check_sane(s: &Scenario) {
+/// `sizes_positive`: every agent row has a positive box (the two records; some objects of
+/// the 70 converted scenes carry a zero length or width, kept as the data has them).
+fn check_sane(s: &Scenario, sizes_positive: bool) {
     let o = &s.objects;
     let sdc = s.sdc_index;
     let steps = featurize_scenario(s, &RewardConfig::default()).unwrap();
@@ -52,7 +54,12 @@ fn check_sane(s: &Scenario) {
             let d = a[0].hypot(a[1]);
             assert!(d >= prev - 1e-3 && d < 500.0, "t={t} row {r}: {a:?}");
             assert!((a[4] * a[4] + a[5] * a[5] - 1.0).abs() < 1e-4);
-            assert!(a[6] > 0.0 && a[7] > 0.0);
+            let sized = if sizes_positive {
+                a[6] > 0.0 && a[7] > 0.0
+            } else {
+                a[6] >= 0.0 && a[7] >= 0.0
+            };
+            assert!(sized, "t={t} row {r}: box {a:?}");
             prev = d;
         }
         assert_eq!(
@@ -104,7 +111,7 @@ fn real_scenario_record_featurizes() {
     };
     let s = common::read_one(&path);
     assert_eq!(s.id, "637f20cafde22ff8");
-    check_sane(&s);
+    check_sane(&s, true);
     // The current step: the SDC moves, at least one agent and the full 64 lanes are present.
     let obs = extract(&SceneContext::new(&s).unwrap(), &LogView::new(&s), 10).unwrap();
     println!(
@@ -123,7 +130,7 @@ fn real_tf_example_record_featurizes() {
     };
     let s = common::read_one(&path);
     assert!(!s.has_lane_connectivity());
-    check_sane(&s);
+    check_sane(&s, true);
 }
 
 #[test]
@@ -153,4 +160,34 @@ fn real_records_build_a_store() {
     assert_eq!(ds.num_scenarios(), 2);
     let norm = ds.normalization();
     assert!(norm.mean.iter().chain(&norm.std).all(|v| v.is_finite()));
+}
+
+#[test]
+fn the_seventy_real_scenes_featurize_as_the_two_records_do() {
+    // Real maps, not synthetic ones: lane tokens near the SDC, signals mapped (3 scenes
+    // carry them), goals masked where the log ends; the same checks as the two records.
+    let Some(dir) = common::shared_file("data/womd-real") else {
+        return;
+    };
+    let files = womd::expand_paths(&[dir.display().to_string()]).unwrap();
+    let (mut n, mut unsized_tracks, mut tracks) = (0, 0, 0);
+    for item in womd::read_scenarios(&files, ReadOptions::default()) {
+        let (_, s) = item.unwrap();
+        check_sane(&s, false);
+        let o = &s.objects;
+        tracks += o.num_objects;
+        unsized_tracks += (0..o.num_objects)
+            .filter(|&j| {
+                (0..o.num_steps).any(|t| {
+                    o.valid[o.idx(j, t)]
+                        && (o.length[o.idx(j, t)] <= 0.0 || o.width[o.idx(j, t)] <= 0.0)
+                })
+            })
+            .count();
+        n += 1;
+    }
+    assert_eq!(n, 70);
+    println!(
+        "{unsized_tracks} of {tracks} tracks of the 70 real scenes have a zero length or width"
+    );
 }

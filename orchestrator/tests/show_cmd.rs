@@ -2,7 +2,7 @@
 //! the actor ringed) and a real WOMD scene, each with `--compare`; the GIF decodes to one
 //! frame per simulated step, and the filmstrip and MCAP logs are written beside it.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 fn show(args: &[&str]) -> String {
@@ -97,21 +97,13 @@ fn show_draws_a_synthetic_event_scene_with_its_actor_and_a_compared_driver() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("scenario nope"));
 }
 
-fn shared_dir() -> PathBuf {
-    match std::env::var_os("WOMD_SHARED") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"),
-    }
-}
-
 #[test]
 fn show_draws_a_real_womd_scene() {
-    let dir = shared_dir().join("data/womd");
-    let record = dir.join("motion_data_one_scenario.tfrecord");
-    if !record.exists() {
-        println!("SKIPPED: real WOMD records not found at {}", dir.display());
+    let Some(record) =
+        features::testing::shared_file("data/womd/motion_data_one_scenario.tfrecord")
+    else {
         return;
-    }
+    };
     let files = vec![record.clone()];
     let scenario = womd::read_scenarios(&files, womd::ReadOptions::default())
         .next()

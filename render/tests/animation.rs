@@ -2,8 +2,6 @@
 //! collision marked from the step the metrics flag it and not before, the event actor
 //! ringed, on a synthetic event scene; and a real WOMD scene drawn the same way.
 
-use std::path::PathBuf;
-
 use eval::{evaluate, EvalConfig, Rollout, SdcDriver};
 use render::decode::composite_frames;
 use render::{default_steps, palette, write_filmstrip, write_gif, Episode, Options, Panel};
@@ -186,23 +184,12 @@ fn panels_of_different_scenarios_are_refused() {
     assert!(Episode::new(&[], None, Options::default()).is_err());
 }
 
-fn shared_dir() -> PathBuf {
-    match std::env::var_os("WOMD_SHARED") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"),
-    }
-}
-
 #[test]
 fn a_real_womd_scene_animates_with_every_frame() {
-    let dir = shared_dir().join("data/womd");
-    let files = match womd::expand_paths(&[dir.display().to_string()]) {
-        Ok(f) if !f.is_empty() => f,
-        _ => {
-            println!("SKIPPED: real WOMD records not found at {}", dir.display());
-            return;
-        }
+    let Some(dir) = features::testing::shared_file("data/womd") else {
+        return;
     };
+    let files = womd::expand_paths(&[dir.display().to_string()]).unwrap();
     let scenario = womd::read_scenarios(&files, womd::ReadOptions::default())
         .map(|r| r.unwrap().1)
         .find(|s| s.num_steps() == eval::episode::SCENARIO_STEPS)
