@@ -12,15 +12,16 @@
 //!    overlaps at the first collision step (the lowest index when several): a pedestrian or
 //!    cyclist (`hit_vulnerable_road_user`); else by its heading against the SDC's and where
 //!    it is: within 45° and ahead (`rear_ended_leader`) or behind (`struck_from_behind`),
-//!    beyond 135° (`head_on`), between (`side_impact`); `collision_other` when no
-//!    overlapping object is found at that step (the study rule's own contact test);
+//!    beyond 135° (`head_on`), between (`side_impact`), by the protocol's own contact
+//!    test (the study's also needs the centres within 10 m); `collision_other` is defensive
+//!    (both rules flag only where such an object exists);
 //! 4. an off-road first: `left_road_in_turn` when the log turns (its heading changes by
 //!    more than 30° over the scored steps), else `left_road_on_straight`.
 
 use crate::geom::{dist, wrap};
 use crate::metrics::attribution::RearEnd;
-use crate::metrics::waymax::sdc_colliders;
-use crate::metrics::{EpisodeView, ProtocolResult};
+use crate::metrics::{study, waymax, EpisodeView, ProtocolResult};
+use crate::Protocol;
 
 /// Net movement (m) of the logged SDC over the scored steps below which its log is stationary.
 pub const STATIONARY_LOG_M: f64 = 1.0;
@@ -52,7 +53,7 @@ pub enum Cause {
     HeadOn,
     /// A pedestrian or cyclist.
     HitVulnerableRoadUser,
-    /// A collision whose object the overlap test does not find at that step.
+    /// A collision whose object the protocol's contact test does not find (defensive).
     CollisionOther,
     /// Off the road where the log turns.
     LeftRoadInTurn,
@@ -138,9 +139,9 @@ impl LogShape {
     }
 }
 
-/// The cause of the episode's failure under the protocol whose result is `r`; `None` when
-/// it flags no collision, off-road or red-light violation.
-pub fn cause(ep: &EpisodeView, r: &ProtocolResult) -> Option<Cause> {
+/// The cause of the episode's failure under `protocol`, whose result is `r`; `None` when it
+/// flags no collision, off-road or red-light violation.
+pub fn cause(ep: &EpisodeView, protocol: Protocol, r: &ProtocolResult) -> Option<Cause> {
     let first = |flags: &[bool]| flags.iter().position(|&f| f);
     let (collision, offroad, red) = (
         first(&r.steps.collision),
@@ -164,14 +165,19 @@ pub fn cause(ep: &EpisodeView, r: &ProtocolResult) -> Option<Cause> {
         }
     }
     match (collision, offroad) {
-        (Some(c), o) if o.is_none_or(|o| c <= o) => Some(collision_cause(ep, c)),
+        (Some(c), o) if o.is_none_or(|o| c <= o) => Some(collision_cause(ep, protocol, c)),
         _ if shape.turns => Some(Cause::LeftRoadInTurn),
         _ => Some(Cause::LeftRoadOnStraight),
     }
 }
 
-fn collision_cause(ep: &EpisodeView, t: usize) -> Cause {
-    let Some(other) = sdc_colliders(ep, t).next() else {
+fn collision_cause(ep: &EpisodeView, protocol: Protocol, t: usize) -> Cause {
+    // The protocol's own contact test (the study's: centres within 10 m as well).
+    let first = match protocol {
+        Protocol::Waymax => waymax::sdc_colliders(ep, t).next(),
+        Protocol::Study => study::sdc_colliders(ep, t).next(),
+    };
+    let Some(other) = first else {
         return Cause::CollisionOther;
     };
     if matches!(ep.scene.metadata.object_type[other], 2 | 3) {

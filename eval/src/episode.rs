@@ -319,7 +319,7 @@ pub fn evaluate_with(
                                     failure: failure.clone(),
                                     collision_at_fault: r.collision_at_fault,
                                     offroad_clauses: r.offroad_clauses,
-                                    failure_cause: crate::cause::cause(&view, r)
+                                    failure_cause: crate::cause::cause(&view, *protocol, r)
                                         .map(|c| c.name().to_string()),
                                 }
                             })

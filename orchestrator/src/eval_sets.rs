@@ -142,13 +142,57 @@ pub struct DataChecks {
     pub in_training: usize,
 }
 
-/// The off-road and success flags of `ids`' episodes made undefined (both protocols).
+/// The off-road and success flags of `ids`' episodes made undefined (both protocols), and an
+/// off-road cause with them (a collision first still names its contact).
 pub fn undefine_offroad(records: &mut [EpisodeRecord], ids: &BTreeSet<String>) {
     for r in records.iter_mut().filter(|r| ids.contains(&r.scenario_id)) {
         r.values[Metric::OffroadRate.index()] = None;
         r.values[Metric::SuccessRate.index()] = None;
         r.offroad_clauses = None;
+        let offroad_cause = r
+            .failure_cause
+            .as_deref()
+            .and_then(eval::cause::Cause::from_name)
+            .is_some_and(|c| {
+                matches!(
+                    c,
+                    eval::cause::Cause::LeftRoadInTurn | eval::cause::Cause::LeftRoadOnStraight
+                )
+            });
+        if offroad_cause {
+            r.failure_cause = None;
+        }
     }
+}
+
+/// `strata` with the set's own shares as prevalences, so the total of a set is the plain
+/// mean over its scenes (not reweighted to the training corpus' mix).
+pub fn own_shares(mut strata: eval::Strata, ids: &BTreeSet<String>) -> eval::Strata {
+    if !strata.is_stratified() || ids.is_empty() {
+        return strata;
+    }
+    let n = strata.names.len();
+    let mut counts = vec![0usize; n];
+    for id in ids {
+        counts[strata.stratum_of(id)] += 1;
+    }
+    strata.prevalence = counts
+        .iter()
+        .map(|&c| c as f64 / ids.len() as f64)
+        .collect();
+    let shares: Vec<String> = strata
+        .names
+        .iter()
+        .zip(&counts)
+        .map(|(name, c)| format!("{c} {name}"))
+        .collect();
+    strata.source = format!(
+        "{}; totals weighted by the set's own shares ({} of {} scenes), so a total is the plain mean over the set",
+        strata.source,
+        shares.join(", "),
+        ids.len()
+    );
+    strata
 }
 
 /// The data-quality notes from the logged driver's own records (Waymax protocol).
@@ -260,7 +304,7 @@ pub fn against_references_markdown(
         "Δ = agent − constant velocity on the same scenes (pp), mean over the agent's {} seed(s), 95 % \
          hierarchical-bootstrap interval over seeds and scenes; verdict by the run's rule (interval excludes 0 \
          and the sign-flip test over seeds, Holm-adjusted across the {} agents, rejects at α = {}): **beats** / \
-         **worse** / not resolved. Rates of the whole set (stratum slot `{}`).\n",
+         **worse** / not resolved. Rates of the whole set (stratum slot `{}`: the mean over its scenes).\n",
         seeds.len(),
         learned.len(),
         cfg.alpha,
@@ -330,13 +374,16 @@ pub fn against_references_markdown(
             );
         }
     }
+    // Holm over the agents multiplies the smallest p by their number.
     let min_p = 1.0 / f64::powi(2.0, seeds.len() as i32 - 1);
-    if min_p > cfg.alpha {
+    let min_holm = (min_p * learned.len() as f64).min(1.0);
+    if min_holm > cfg.alpha {
         let _ = writeln!(
             s,
-            "- With {} seed(s) the sign-flip test's smallest p is {min_p:.3} > α: no verdict can be reached here, \
-             whatever the effect.",
-            seeds.len()
+            "- With {} seed(s) the sign-flip test's smallest p is {min_p:.3}, {min_holm:.3} after Holm over the {} \
+             agents, > α: no verdict can be reached here, whatever the effect.",
+            seeds.len(),
+            learned.len()
         );
     }
     s
@@ -382,6 +429,26 @@ mod tests {
             ..missing
         })
         .is_err());
+    }
+
+    #[test]
+    fn a_set_is_weighted_by_its_own_shares() {
+        let strata = eval::Strata::from_scores(
+            [("a", 5.0), ("b", 4.0), ("c", 3.0), ("d", 0.5)],
+            1.0,
+            0.1,
+            "score",
+        );
+        let ids: BTreeSet<String> = ["a", "b", "c", "d"].map(String::from).into();
+        let own = own_shares(strata, &ids);
+        assert_eq!(own.prevalence, vec![0.75, 0.25]);
+        assert!(
+            own.source.contains("3 event, 1 mundane of 4 scenes"),
+            "{}",
+            own.source
+        );
+        let single = own_shares(eval::Strata::single(), &ids);
+        assert_eq!(single.prevalence, vec![1.0]);
     }
 
     fn record(
@@ -445,6 +512,13 @@ mod tests {
             .iter()
             .filter(|r| r.scenario_id == "s00")
             .all(|r| r.value(Metric::OffroadRate).is_none()));
+        let mut offroad = vec![record("CQL", 0, "s00", false, Protocol::Waymax)];
+        offroad[0].failure_cause = Some("left_road_in_turn".into());
+        undefine_offroad(&mut offroad, &ids);
+        assert_eq!(
+            offroad[0].failure_cause, None,
+            "an off-road cause goes with the flag"
+        );
         let mut checks = DataChecks::default();
         logged_driver_notes(&recs, &mut checks);
         assert_eq!(checks.logged_collides.len(), 8);

@@ -394,7 +394,17 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
             runs: &runs,
             device,
         };
-        let opening = evaluate_set(set, &files, &inputs, backend.as_mut())?;
+        let opening = match evaluate_set(set, &files, &inputs, backend.as_mut()) {
+            Ok(o) => o,
+            Err(e) => {
+                eprintln!("warning: evaluation set {} failed: {e:#}", set.name);
+                set_lines.push(format!(
+                    "- **evaluation set `{}` could not be evaluated**: {e:#}",
+                    set.name
+                ));
+                continue;
+            }
+        };
         set_lines.push(format!(
             "\n### Evaluation set `{0}` ([`{0}/report.md`]({0}/report.md))\n\n{opening}",
             set.name
@@ -572,14 +582,31 @@ fn evaluate_set(
         runs,
         device,
     } = *inputs;
-    let opts = womd::ReadOptions::default();
+    let opts = index.read_options();
     let ids: BTreeSet<String> = crate::stages::data::scenario_ids(files, opts)
         .with_context(|| format!("evaluation set {}", set.name))?
         .0
         .into_keys()
         .collect();
+    if ids.is_empty() {
+        anyhow::bail!(
+            "evaluation set {}: {} holds no scenario",
+            set.name,
+            set.data.join(" ")
+        );
+    }
     let scenarios = load_scenarios(files, &ids, opts)?;
-    let file_list: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    // Path and size of each file: records of files replaced in place are not reused.
+    let file_list: Vec<String> = files
+        .iter()
+        .map(|f| {
+            format!(
+                "{}:{}",
+                f.display(),
+                std::fs::metadata(f).map_or(0, |m| m.len())
+            )
+        })
+        .collect();
     let id_list: Vec<&str> = ids.iter().map(String::as_str).collect();
     let (main_key, main_root) = eval_stage(&paths.work, store_key, cfg, runs, backend.name())?;
     let key = crate::stages::stable_hash(&[
@@ -597,7 +624,7 @@ fn evaluate_set(
         set.name,
         &key[..8]
     ));
-    let mut records = if is_done(&root, &key) {
+    let mut records: Vec<eval::EpisodeRecord> = if is_done(&root, &key) {
         read_records(&root.join(RECORDS))?
     } else {
         println!("evaluation set {}: {} scenes", set.name, scenarios.len());
@@ -618,12 +645,14 @@ fn evaluate_set(
             .count(),
         ..Default::default()
     };
-    sets::logged_driver_notes(&records, &mut checks);
+    // The gallery re-steps episodes and compares them with the records as evaluated.
+    let evaluated = records.clone();
     sets::undefine_offroad(
         &mut records,
         &checks.no_road_edges.iter().cloned().collect(),
     );
-    let strata = score_strata_of(cfg, scores, &scenarios)?;
+    sets::logged_driver_notes(&records, &mut checks);
+    let strata = sets::own_shares(score_strata_of(cfg, scores, &scenarios)?, &ids);
     let opening = sets::against_references_markdown(&records, &strata, analysis);
     let out = paths.results.join(&set.name);
 
@@ -648,7 +677,7 @@ fn evaluate_set(
         eval_ids: &eval_ids,
         load: &mut load,
         runs: &gallery_runs,
-        records: &records,
+        records: &evaluated,
         strata: &strata,
         protocol: analysis.primary_protocol,
     };
@@ -678,7 +707,9 @@ fn evaluate_set(
     .with_context(|| format!("writing {}/.gitignore", gallery_dir.display()))?;
 
     let header = format!(
-        "# Results: run `{}`, evaluation set `{}`\n\n- {} scenes from {}; the trained runs and reference rows of          `../report.md`, evaluated as the main evaluation (sim agents {}, backend {})\n- strata: {}\n{}\n         ## Against constant velocity and the logged driver\n\n{opening}",
+        "# Results: run `{}`, evaluation set `{}`\n\n- {} scenes from {}; the trained runs and reference rows of \
+         `../report.md`, evaluated as the main evaluation (sim agents {}, backend {})\n- strata: {}\n{}\n\
+         ## Against constant velocity and the logged driver\n\n{opening}",
         cfg.name,
         set.name,
         scenarios.len(),

@@ -20,9 +20,9 @@ pub type TrainedRun = (&'static str, u64, PathBuf);
 /// Every episode record of a finished evaluation stage, lossless (`records.json`).
 pub const RECORDS: &str = "records.json";
 
-/// What the records hold; a change makes every cached evaluation run again ("2": each record
-/// names its failure's cause).
-const RECORDS_VERSION: &str = "records 2: failure causes";
+/// What the records hold; a change makes every cached evaluation run again (2: each record
+/// names its failure's cause; 3: by the protocol's own contact test).
+const RECORDS_VERSION: &str = "records 3: failure causes by each protocol's contact test";
 
 /// The evaluation stage's key and folder: the store, the eval and train configs, the runs and
 /// the backend. The folder is `<work>/eval-<hash>`; `DONE.json` there holds the key.
