@@ -95,10 +95,11 @@ def launch(cluster, work: Path, results: Path, *extra: str) -> None:
 def test_sharded_suite_equals_one_process(cluster, single):
     work, results, single_work, single_results = single
     launch(cluster, work, results)
-    # Stage folders (parts/ is the cluster's scratch) and the results, report.md aside (it
-    # states wall time and revision), are byte-identical.
+    # Stage folders (parts/ is the cluster's scratch) and the results, report.md and its
+    # report.html aside (they state wall time and revision), are byte-identical.
     assert_same(tree(single_work, set()), tree(work, {"parts"}))
-    assert_same(tree(single_results, {"report.md"}), tree(results, {"report.md"}))
+    reports = {"report.md", "report.html"}
+    assert_same(tree(single_results, reports), tree(results, reports))
     # Featurization and evaluation really ran in parts.
     for stage in ("featurize", "evaluate"):
         done = list((work / "parts" / "tasks").glob(f"{stage}-*.done"))
