@@ -85,21 +85,16 @@ fn suite_writes_a_complete_table_and_resumes_after_a_kill() {
         "`train` wrote its run into the suite's cache"
     );
     // The two real WOMD records as an extra evaluation set, when the shared data is here.
-    let real = shared_dir().join("data/womd");
+    let real = features::testing::shared_file("data/womd");
     let mut first = suite(&work_a, &res_a);
-    if real.exists() {
+    if let Some(real) = &real {
         first
             .arg("--eval-set")
             .arg(format!("womd={}", real.display()));
-    } else {
-        println!(
-            "SKIPPED: the --eval-set check: real WOMD records not found at {}",
-            real.display()
-        );
     }
     let status = first.status().unwrap();
     assert!(status.success(), "run-suite failed");
-    if real.exists() {
+    if real.is_some() {
         check_eval_set(&res_a.join("womd"), &res_a);
     }
     let after = stamps(&work_a);
@@ -396,13 +391,6 @@ fn check_gallery_and_page(results: &Path, report: &str) {
         "{check:?}"
     );
     std::fs::remove_file(&shot).unwrap();
-}
-
-fn shared_dir() -> PathBuf {
-    match std::env::var_os("WOMD_SHARED") {
-        Some(p) => PathBuf::from(p),
-        None => root().join("../shared"),
-    }
 }
 
 /// An evaluation set's folder: the same tables as the main evaluation on its 2 scenes, its

@@ -78,6 +78,12 @@ impl ReferenceDriver {
     pub const ALL: [ReferenceDriver; 3] =
         [Self::ExpertLog, Self::ConstantVelocity, Self::ExpertActions];
 
+    /// The reference whose records carry the driver name `name` ("Expert (log)", …), `None`
+    /// for a learned agent.
+    pub fn of_record_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|r| r.driver().name() == name)
+    }
+
     /// The name the command line uses.
     pub fn name(self) -> &'static str {
         match self {

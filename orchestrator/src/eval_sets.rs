@@ -272,7 +272,7 @@ pub fn against_references_markdown(
     let mut learned: Vec<String> = Vec::new();
     let mut seeds: BTreeSet<u64> = BTreeSet::new();
     for r in records {
-        if r.agent != cv && r.agent != logged && r.agent != eval::SdcDriver::ExpertActions.name() {
+        if eval::ReferenceDriver::of_record_name(&r.agent).is_none() {
             if !learned.contains(&r.agent) {
                 learned.push(r.agent.clone());
             }

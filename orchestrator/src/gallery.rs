@@ -139,15 +139,8 @@ fn outcomes(
     out
 }
 
-/// The reference driver whose records carry the name `agent` ("Expert (log)", …).
-fn reference_named(agent: &str) -> Option<ReferenceDriver> {
-    ReferenceDriver::ALL
-        .into_iter()
-        .find(|r| r.driver().name() == agent)
-}
-
 fn is_reference(agent: &str) -> bool {
-    reference_named(agent).is_some()
+    ReferenceDriver::of_record_name(agent).is_some()
 }
 
 fn event_note(strata: &Strata, id: &str) -> String {
@@ -304,6 +297,65 @@ pub struct GalleryRun<'a> {
     pub agent: &'a str,
     pub seed: u64,
     pub dir: &'a Path,
+}
+
+impl<'a> GalleryRun<'a> {
+    /// The gallery's view of a suite's trained runs.
+    pub fn of_runs(runs: &'a [crate::stages::evaluate::TrainedRun]) -> Vec<Self> {
+        runs.iter()
+            .map(|(agent, seed, dir)| Self {
+                agent,
+                seed: *seed,
+                dir,
+            })
+            .collect()
+    }
+}
+
+/// An evaluation a gallery is drawn from.
+pub struct Evaluated<'a> {
+    /// The records entries are chosen from (after the data checks).
+    pub records: &'a [EpisodeRecord],
+    /// The records as evaluated, which every re-stepped episode must match.
+    pub evaluated: &'a [EpisodeRecord],
+    pub strata: &'a Strata,
+    /// The scenario ids in the order the evaluation stepped them.
+    pub eval_ids: &'a [String],
+    pub runs: &'a [GalleryRun<'a>],
+    /// How the episodes were stepped (sim agents, batch size, checkpoint).
+    pub section: &'a crate::config::EvalSection,
+    /// The seed label of the evaluation's records (0 in a suite; `orchestrator eval`'s `--seed`).
+    pub seed: u64,
+}
+
+/// Chooses and draws the gallery of `ev` into `dir`; `load` reads scenarios of its ids. A
+/// gallery that cannot be drawn is a warning and a line in the report.
+pub fn draw(
+    dir: &Path,
+    ev: &Evaluated,
+    load: &mut dyn FnMut(&BTreeSet<String>) -> anyhow::Result<Vec<Scenario>>,
+    analysis: &eval::AnalysisConfig,
+    cfg: &GallerySection,
+    device: tch::Device,
+    backend: &mut dyn eval::StepBackend,
+) -> Gallery {
+    let entries = select(ev.records, ev.strata, analysis, cfg);
+    let mut sources = GallerySources {
+        eval_ids: ev.eval_ids,
+        load,
+        runs: ev.runs,
+        records: ev.evaluated,
+        strata: ev.strata,
+        protocol: analysis.primary_protocol,
+    };
+    let mut settings = RolloutSettings {
+        eval: crate::stages::evaluate::eval_config(ev.section, ev.seed, &[]),
+        checkpoint: ev.section.checkpoint,
+        device,
+        backend,
+    };
+    write(dir, &entries, cfg, &mut sources, &mut settings)
+        .unwrap_or_else(|e| Gallery::unavailable(&e))
 }
 
 /// What the gallery needs besides its entries.
@@ -589,7 +641,7 @@ pub fn write(
 }
 
 fn driver_of(agent: &str, seed: u64, runs: &[GalleryRun]) -> anyhow::Result<Driver> {
-    if let Some(r) = reference_named(agent) {
+    if let Some(r) = ReferenceDriver::of_record_name(agent) {
         return Ok(Driver::Reference(r));
     }
     let run = runs

@@ -200,16 +200,44 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
             backend.as_mut(),
         )?);
     }
-    let gallery = eval_gallery(
-        args,
-        &scenarios,
-        &records,
-        &analysis_of(&settings, &section, args.seed)?,
-        &section,
+    let analysis = analysis_of(&settings, &section, args.seed)?;
+    let eval_ids: Vec<String> = scenarios.iter().map(|s| s.id.clone()).collect();
+    let runs: Vec<gallery::GalleryRun> = args
+        .agents
+        .iter()
+        .filter_map(|spec| spec.split_once('='))
+        .map(|(agent, dir)| gallery::GalleryRun {
+            agent,
+            seed: args.seed,
+            dir: std::path::Path::new(dir),
+        })
+        .collect();
+    let gallery = gallery::draw(
+        &args.out.join("gallery"),
+        &gallery::Evaluated {
+            records: &records,
+            evaluated: &records,
+            strata: &eval::Strata::single(),
+            eval_ids: &eval_ids,
+            runs: &runs,
+            section: &section,
+            seed: args.seed,
+        },
+        &mut |ids| {
+            Ok(scenarios
+                .iter()
+                .filter(|s| ids.contains(&s.id))
+                .cloned()
+                .collect())
+        },
+        &analysis,
+        &settings
+            .as_ref()
+            .map(|c| c.gallery.clone())
+            .unwrap_or_default(),
         device,
         backend.as_mut(),
-    )
-    .unwrap_or_else(|e| gallery::Gallery::unavailable(&e));
+    );
     let published = suite::default_paths("eval", None, None, None).published;
     let header = format!(
         "# Evaluation\n\n- {} episodes, sim agents {}, seed {}, backend {}; batches of {}, {} bootstrap resamples{}",
@@ -223,7 +251,6 @@ fn eval_cmd(args: &cli::EvalArgs) -> anyhow::Result<ExitCode> {
             .as_ref()
             .map_or(String::new(), |c| format!(" (from config `{}`)", c.name))
     );
-    let analysis = analysis_of(&settings, &section, args.seed)?;
     write_results(
         &args.out,
         &records,
@@ -250,70 +277,6 @@ fn analysis_of(
         .as_ref()
         .map_or_else(config::AnalysisSection::default, |c| c.analysis.clone())
         .to_config(section.bootstrap_resamples, seed)
-}
-
-/// `orchestrator eval`'s failure gallery (`<out>/gallery/`), with the config's `gallery`
-/// section when one is named.
-fn eval_gallery(
-    args: &cli::EvalArgs,
-    scenarios: &[womd::Scenario],
-    records: &[eval::EpisodeRecord],
-    analysis: &eval::AnalysisConfig,
-    section: &config::EvalSection,
-    device: tch::Device,
-    backend: &mut dyn eval::StepBackend,
-) -> anyhow::Result<gallery::Gallery> {
-    let settings = match (&args.preset, &args.config) {
-        (Some(name), _) => Some(config::preset(name)?),
-        (None, Some(path)) => Some(config::SuiteConfig::from_file(path)?),
-        (None, None) => None,
-    };
-    let cfg = settings.map(|c| c.gallery).unwrap_or_default();
-    let strata = eval::Strata::single();
-    let entries = gallery::select(records, &strata, analysis, &cfg);
-    let eval_ids: Vec<String> = scenarios.iter().map(|s| s.id.clone()).collect();
-    let mut load = |ids: &std::collections::BTreeSet<String>| {
-        Ok(scenarios
-            .iter()
-            .filter(|s| ids.contains(&s.id))
-            .cloned()
-            .collect())
-    };
-    let specs: Vec<(String, std::path::PathBuf)> = args
-        .agents
-        .iter()
-        .filter_map(|spec| spec.split_once('='))
-        .map(|(n, d)| (n.to_string(), std::path::PathBuf::from(d)))
-        .collect();
-    let runs: Vec<gallery::GalleryRun> = specs
-        .iter()
-        .map(|(agent, dir)| gallery::GalleryRun {
-            agent,
-            seed: args.seed,
-            dir,
-        })
-        .collect();
-    let mut sources = gallery::GallerySources {
-        eval_ids: &eval_ids,
-        load: &mut load,
-        runs: &runs,
-        records,
-        strata: &strata,
-        protocol: analysis.primary_protocol,
-    };
-    let mut rollout = show::RolloutSettings {
-        eval: stages::evaluate::eval_config(section, args.seed, &[]),
-        checkpoint: section.checkpoint,
-        device,
-        backend,
-    };
-    gallery::write(
-        &args.out.join("gallery"),
-        &entries,
-        &cfg,
-        &mut sources,
-        &mut rollout,
-    )
 }
 
 fn synth_cmd(args: &cli::SynthArgs) -> anyhow::Result<ExitCode> {

@@ -41,10 +41,8 @@ impl Driver {
                 dir,
             });
         }
-        for r in ReferenceDriver::ALL {
-            if spec == r.name() {
-                return Ok(Self::Reference(r));
-            }
+        if let Ok(r) = <ReferenceDriver as clap::ValueEnum>::from_str(spec, false) {
+            return Ok(Self::Reference(r));
         }
         anyhow::bail!(
             "driver {spec:?}: expected NAME=DIR (a trained run folder) or one of expert_log, \

@@ -355,18 +355,25 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
         ));
     }
 
-    let gallery = suite_gallery(
-        cfg,
-        paths,
-        index,
-        &records,
-        &strata,
+    let eval_ids: Vec<String> = index.eval.iter().cloned().collect();
+    let gallery_runs = crate::gallery::GalleryRun::of_runs(&runs);
+    let gallery = crate::gallery::draw(
+        &paths.results.join("gallery"),
+        &crate::gallery::Evaluated {
+            records: &records,
+            evaluated: &records,
+            strata: &strata,
+            eval_ids: &eval_ids,
+            runs: &gallery_runs,
+            section: &cfg.eval,
+            seed: 0,
+        },
+        &mut |ids| load_scenarios(index.eval_files(), ids, index.read_options()),
         &analysis,
-        &runs,
+        &cfg.gallery,
         device,
         backend.as_mut(),
-    )
-    .unwrap_or_else(|e| crate::gallery::Gallery::unavailable(&e));
+    );
     println!(
         "gallery: {} entries, {:.1} MB in {}",
         gallery.entries,
@@ -502,54 +509,6 @@ pub fn run(cfg: &SuiteConfig, paths: &SuitePaths) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The run's failure gallery (`<results>/gallery/`) from its main evaluation's records.
-#[allow(clippy::too_many_arguments)]
-fn suite_gallery(
-    cfg: &SuiteConfig,
-    paths: &SuitePaths,
-    index: &Index,
-    records: &[eval::EpisodeRecord],
-    strata: &eval::Strata,
-    analysis: &eval::AnalysisConfig,
-    runs: &[crate::stages::evaluate::TrainedRun],
-    device: tch::Device,
-    backend: &mut dyn eval::StepBackend,
-) -> anyhow::Result<crate::gallery::Gallery> {
-    let entries = crate::gallery::select(records, strata, analysis, &cfg.gallery);
-    let eval_ids: Vec<String> = index.eval.iter().cloned().collect();
-    let mut load =
-        |ids: &BTreeSet<String>| load_scenarios(index.eval_files(), ids, index.read_options());
-    let gallery_runs: Vec<crate::gallery::GalleryRun> = runs
-        .iter()
-        .map(|(agent, seed, dir)| crate::gallery::GalleryRun {
-            agent,
-            seed: *seed,
-            dir,
-        })
-        .collect();
-    let mut sources = crate::gallery::GallerySources {
-        eval_ids: &eval_ids,
-        load: &mut load,
-        runs: &gallery_runs,
-        records,
-        strata,
-        protocol: analysis.primary_protocol,
-    };
-    let mut settings = crate::show::RolloutSettings {
-        eval: crate::stages::evaluate::eval_config(&cfg.eval, 0, &[]),
-        checkpoint: cfg.eval.checkpoint,
-        device,
-        backend,
-    };
-    crate::gallery::write(
-        &paths.results.join("gallery"),
-        &entries,
-        &cfg.gallery,
-        &mut sources,
-        &mut settings,
-    )
-}
-
 /// What an evaluation set's stage reads from the run.
 struct SetInputs<'a> {
     cfg: &'a SuiteConfig,
@@ -656,46 +615,32 @@ fn evaluate_set(
     let opening = sets::against_references_markdown(&records, &strata, analysis);
     let out = paths.results.join(&set.name);
 
-    let entries = crate::gallery::select(&records, &strata, analysis, &cfg.gallery);
     let eval_ids: Vec<String> = ids.iter().cloned().collect();
-    let mut load = |want: &BTreeSet<String>| -> anyhow::Result<Vec<womd::Scenario>> {
-        Ok(scenarios
-            .iter()
-            .filter(|s| want.contains(&s.id))
-            .cloned()
-            .collect())
-    };
-    let gallery_runs: Vec<crate::gallery::GalleryRun> = runs
-        .iter()
-        .map(|(agent, seed, dir)| crate::gallery::GalleryRun {
-            agent,
-            seed: *seed,
-            dir,
-        })
-        .collect();
-    let mut sources = crate::gallery::GallerySources {
-        eval_ids: &eval_ids,
-        load: &mut load,
-        runs: &gallery_runs,
-        records: &evaluated,
-        strata: &strata,
-        protocol: analysis.primary_protocol,
-    };
-    let mut settings = crate::show::RolloutSettings {
-        eval: crate::stages::evaluate::eval_config(&cfg.eval, 0, &[]),
-        checkpoint: cfg.eval.checkpoint,
+    let gallery_runs = crate::gallery::GalleryRun::of_runs(runs);
+    let gallery_dir = out.join("gallery");
+    let gallery = crate::gallery::draw(
+        &gallery_dir,
+        &crate::gallery::Evaluated {
+            records: &records,
+            evaluated: &evaluated,
+            strata: &strata,
+            eval_ids: &eval_ids,
+            runs: &gallery_runs,
+            section: &cfg.eval,
+            seed: 0,
+        },
+        &mut |want| {
+            Ok(scenarios
+                .iter()
+                .filter(|s| want.contains(&s.id))
+                .cloned()
+                .collect())
+        },
+        analysis,
+        &cfg.gallery,
         device,
         backend,
-    };
-    let gallery_dir = out.join("gallery");
-    let gallery = crate::gallery::write(
-        &gallery_dir,
-        &entries,
-        &cfg.gallery,
-        &mut sources,
-        &mut settings,
-    )
-    .unwrap_or_else(|e| crate::gallery::Gallery::unavailable(&e));
+    );
     // An evaluation set is the user's data (real WOMD scenes are licensed): its pictures are
     // never committed by accident.
     std::fs::create_dir_all(&gallery_dir)
@@ -715,7 +660,7 @@ fn evaluate_set(
         scenarios.len(),
         set.data.join(" "),
         cfg.eval.sim_agents,
-        settings.backend.name(),
+        backend.name(),
         strata.source,
         sets::checks_markdown(&checks, scenarios.len()),
     );

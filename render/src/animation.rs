@@ -49,33 +49,39 @@ fn changed_rect(prev: &Canvas, next: &Canvas) -> Option<(usize, usize, usize, us
     Some((x0, y0, x1 - x0 + 1, y1 - y0 + 1))
 }
 
-/// Encodes `frames` (all the same size) as a looping GIF into `out`.
-pub fn encode_gif<W: Write>(out: W, frames: &[Canvas]) -> std::result::Result<(), String> {
-    let first = frames.first().ok_or("no frame")?;
+/// Encodes `frames` (all the same size) as a looping GIF into `out`, one frame at a time:
+/// only the previous frame is held.
+pub fn encode_gif<W: Write>(
+    out: W,
+    frames: impl IntoIterator<Item = Canvas>,
+) -> std::result::Result<usize, String> {
+    let mut frames = frames.into_iter().peekable();
+    let first = frames.peek().ok_or("no frame")?;
     let (w, h) = (first.width, first.height);
     let dim = |v: usize| u16::try_from(v).map_err(|_| format!("{v} pixels is too large for a GIF"));
     let mut enc = gif::Encoder::new(out, dim(w)?, dim(h)?, &palette::gif_table())
         .map_err(|e| e.to_string())?;
     enc.set_repeat(gif::Repeat::Infinite)
         .map_err(|e| e.to_string())?;
-    let mut prev: Option<&Canvas> = None;
-    for (k, f) in frames.iter().enumerate() {
+    let mut prev: Option<Canvas> = None;
+    let mut k = 0;
+    while let Some(f) = frames.next() {
         if (f.width, f.height) != (w, h) {
             return Err(format!(
                 "frame {k} is {}×{}, the first {w}×{h}",
                 f.width, f.height
             ));
         }
-        let delay = if k + 1 == frames.len() {
+        let delay = if frames.peek().is_none() {
             LAST_FRAME_CS
         } else {
             FRAME_CS
         };
-        let mut frame = match prev {
+        let mut frame = match &prev {
             None => gif::Frame::from_indexed_pixels(dim(w)?, dim(h)?, f.pixels.clone(), None),
             Some(p) => {
                 // An unchanged frame still shows for its delay: one transparent pixel.
-                let (x, y, rw, rh) = changed_rect(p, f).unwrap_or((0, 0, 1, 1));
+                let (x, y, rw, rh) = changed_rect(p, &f).unwrap_or((0, 0, 1, 1));
                 let mut buf = Vec::with_capacity(rw * rh);
                 for row in y..y + rh {
                     let (a, b) = (
@@ -103,26 +109,29 @@ pub fn encode_gif<W: Write>(out: W, frames: &[Canvas]) -> std::result::Result<()
         frame.dispose = gif::DisposalMethod::Keep;
         enc.write_frame(&frame).map_err(|e| e.to_string())?;
         prev = Some(f);
+        k += 1;
     }
-    Ok(())
+    Ok(k)
 }
 
 /// Draws every step of `episode` and writes the GIF to `path`.
 pub fn write_gif(path: &Path, episode: &mut Episode) -> Result<GifSummary> {
-    let frames: Vec<Canvas> = episode.steps().map(|t| episode.frame(t)).collect();
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     }
     let mut bytes = Vec::new();
-    encode_gif(&mut bytes, &frames).map_err(|message| RenderError::Encode {
-        path: path.to_path_buf(),
-        format: "gif",
-        message,
+    let steps = episode.steps();
+    let frames = encode_gif(&mut bytes, steps.map(|t| episode.frame(t))).map_err(|message| {
+        RenderError::Encode {
+            path: path.to_path_buf(),
+            format: "gif",
+            message,
+        }
     })?;
     std::fs::write(path, &bytes).map_err(io_err(path))?;
     let (width, height) = episode.frame_size();
     Ok(GifSummary {
-        frames: frames.len(),
+        frames,
         width,
         height,
         bytes: bytes.len() as u64,
@@ -153,7 +162,7 @@ mod tests {
         }
         frames.push(frames[3].clone());
         let mut bytes = Vec::new();
-        encode_gif(&mut bytes, &frames).unwrap();
+        encode_gif(&mut bytes, frames.clone()).unwrap();
         let decoded = crate::decode::composite_frames(&bytes).unwrap();
         assert_eq!(decoded.len(), frames.len());
         for (d, f) in decoded.iter().zip(&frames) {
